@@ -1,0 +1,640 @@
+"""scikit-learn shells around the pure network kernels: CANN and QANN regressors."""
+
+from __future__ import annotations
+
+import warnings
+from numbers import Integral, Real
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, _fit_context
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.model_selection import train_test_split
+from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.metaestimators import available_if
+from sklearn.utils.validation import _check_sample_weight, check_is_fitted, validate_data
+
+from ._activations import ACTIVATIONS, get_activation
+from ._network import Network, init_params, predict
+from ._solvers import (
+    TrainConfig,
+    TrainHistory,
+    make_optimizer,
+    run_first_order,
+    run_lbfgs,
+)
+
+#: Learning rates found by the paper's particle swarm search (Table 3).
+PAPER_LEARNING_RATES = {"CANN": 0.0050233, "QANN": 0.0091494}
+
+_FIRST_ORDER = ("gd", "sgd", "adam")
+
+
+def _first_order_solver(estimator):
+    if estimator.solver not in _FIRST_ORDER:
+        raise AttributeError(
+            f"partial_fit is only available for the iterative solvers {_FIRST_ORDER}; "
+            f"solver={estimator.solver!r} is not one of them."
+        )
+    return True
+
+
+class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
+    """Shared shell of :class:`QANNRegressor` and :class:`CANNRegressor`.
+
+    Only the defaults differ between the two; see their docstrings.
+    """
+
+    _activation_constraint = [StrOptions(set(ACTIVATIONS)), tuple]
+    _parameter_constraints: dict = {
+        "hidden_layer_sizes": ["array-like", Interval(Integral, 1, None, closed="left")],
+        "hidden_activation": _activation_constraint,
+        "output_activation": _activation_constraint,
+        "solver": [StrOptions({"gd", "sgd", "adam", "lbfgs"})],
+        "alpha": [Interval(Real, 0, None, closed="left")],
+        "batch_size": [StrOptions({"auto"}), Interval(Integral, 1, None, closed="left")],
+        "learning_rate_init": [Interval(Real, 0, None, closed="neither")],
+        "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "shuffle": ["boolean"],
+        "random_state": ["random_state"],
+        "tol": [Interval(Real, 0, None, closed="left")],
+        "verbose": ["verbose"],
+        "warm_start": ["boolean"],
+        "momentum": [Interval(Real, 0, 1, closed="both")],
+        "nesterovs_momentum": ["boolean"],
+        "early_stopping": ["boolean"],
+        "validation_fraction": [Interval(Real, 0, 1, closed="neither")],
+        "beta_1": [Interval(Real, 0, 1, closed="left")],
+        "beta_2": [Interval(Real, 0, 1, closed="left")],
+        "epsilon": [Interval(Real, 0, None, closed="neither")],
+        "n_iter_no_change": [Interval(Integral, 1, None, closed="left")],
+        "max_fun": [Interval(Integral, 1, None, closed="left")],
+    }
+
+    def __init__(
+        self,
+        *,
+        hidden_layer_sizes,
+        hidden_activation,
+        output_activation,
+        solver,
+        alpha,
+        batch_size,
+        learning_rate_init,
+        max_iter,
+        shuffle,
+        random_state,
+        tol,
+        verbose,
+        warm_start,
+        momentum,
+        nesterovs_momentum,
+        early_stopping,
+        validation_fraction,
+        beta_1,
+        beta_2,
+        epsilon,
+        n_iter_no_change,
+        max_fun,
+    ):
+        self.hidden_layer_sizes = hidden_layer_sizes
+        self.hidden_activation = hidden_activation
+        self.output_activation = output_activation
+        self.solver = solver
+        self.alpha = alpha
+        self.batch_size = batch_size
+        self.learning_rate_init = learning_rate_init
+        self.max_iter = max_iter
+        self.shuffle = shuffle
+        self.random_state = random_state
+        self.tol = tol
+        self.verbose = verbose
+        self.warm_start = warm_start
+        self.momentum = momentum
+        self.nesterovs_momentum = nesterovs_momentum
+        self.early_stopping = early_stopping
+        self.validation_fraction = validation_fraction
+        self.beta_1 = beta_1
+        self.beta_2 = beta_2
+        self.epsilon = epsilon
+        self.n_iter_no_change = n_iter_no_change
+        self.max_fun = max_fun
+
+    # ------------------------------------------------------------------ #
+    # Fitting
+    # ------------------------------------------------------------------ #
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y, sample_weight=None):
+        """Fit the network to data matrix X and target(s) y.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
+        sample_weight : array-like of shape (n_samples,), default=None
+            Non-negative weights of the samples in the loss.
+
+        Returns
+        -------
+        self : object
+        """
+        return self._fit(X, y, sample_weight, incremental=False)
+
+    @available_if(_first_order_solver)
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y, sample_weight=None):
+        """Run one epoch of the iterative solver on (X, y), keeping its state.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
+        sample_weight : array-like of shape (n_samples,), default=None
+
+        Returns
+        -------
+        self : object
+        """
+        return self._fit(X, y, sample_weight, incremental=True)
+
+    def _network_for(self, n_features, n_outputs):
+        hidden = np.atleast_1d(np.asarray(self.hidden_layer_sizes))
+        if hidden.ndim != 1 or hidden.size == 0 or np.any(hidden < 1):
+            raise ValueError(
+                "hidden_layer_sizes must be a positive integer or a non-empty "
+                f"sequence of positive integers; got {self.hidden_layer_sizes!r}."
+            )
+        hidden_act = get_activation(self.hidden_activation, "hidden_activation")
+        output_act = get_activation(self.output_activation, "output_activation")
+        return Network(
+            layer_sizes=(n_features, *map(int, hidden), n_outputs),
+            activations=(hidden_act,) * hidden.size + (output_act,),
+        )
+
+    def _config(self, n_samples):
+        batch_size = None
+        if self.solver in ("sgd", "adam"):
+            batch_size = min(200, n_samples) if self.batch_size == "auto" else self.batch_size
+            if batch_size > n_samples:
+                warnings.warn(
+                    f"Got batch_size={batch_size} larger than the sample size "
+                    f"{n_samples}; it is clipped to {n_samples}.",
+                    UserWarning,
+                )
+                batch_size = n_samples
+        return TrainConfig(
+            solver=self.solver,
+            learning_rate_init=float(self.learning_rate_init),
+            max_iter=int(self.max_iter),
+            alpha=float(self.alpha),
+            batch_size=batch_size,
+            shuffle=bool(self.shuffle),
+            tol=float(self.tol),
+            n_iter_no_change=int(self.n_iter_no_change),
+            momentum=float(self.momentum),
+            nesterovs_momentum=bool(self.nesterovs_momentum),
+            beta_1=float(self.beta_1),
+            beta_2=float(self.beta_2),
+            epsilon=float(self.epsilon),
+            max_fun=int(self.max_fun),
+            verbose=bool(self.verbose),
+        )
+
+    def _fit(self, X, y, sample_weight, incremental):
+        fitted = hasattr(self, "coefs_")
+        reset = not ((incremental or self.warm_start) and fitted)
+        X, y = validate_data(
+            self,
+            X,
+            y,
+            reset=reset,
+            multi_output=True,
+            y_numeric=True,
+            dtype=(np.float64, np.float32),
+        )
+        Y = (y.reshape(-1, 1) if y.ndim == 1 else y).astype(X.dtype, copy=False)
+        if sample_weight is not None:
+            sample_weight = _check_sample_weight(
+                sample_weight, X, dtype=X.dtype, ensure_non_negative=True
+            )
+        n_samples, n_features = X.shape
+        network = self._network_for(n_features, Y.shape[1])
+        rng = check_random_state(self.random_state)
+
+        if reset:
+            coefs, intercepts = init_params(network, rng, X.dtype)
+            self._history = TrainHistory()
+            self._optimizer = None
+        else:
+            if network.layer_sizes != self._network.layer_sizes:
+                raise ValueError(
+                    f"The network's layer sizes changed from {self._network.layer_sizes} "
+                    f"to {network.layer_sizes} since the last fit; warm_start and "
+                    "partial_fit need the same architecture and number of outputs."
+                )
+            coefs = [c.astype(X.dtype) for c in self.coefs_]
+            intercepts = [b.astype(X.dtype) for b in self.intercepts_]
+        self._network = network
+        params = [coefs, intercepts]
+        config = self._config(n_samples)
+        history = self._history
+
+        validation = None
+        early_stopping = self.early_stopping and not incremental
+        if early_stopping:
+            X, Y, sample_weight, validation = self._validation_split(
+                X, Y, sample_weight, rng
+            )
+            history.best_validation_score = -np.inf
+            history.best_params = None
+
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            if self.solver == "lbfgs":
+                converged = run_lbfgs(network, params, X, Y, sample_weight, config, history)
+            else:
+                if self._optimizer is None or not incremental:
+                    self._optimizer = make_optimizer(self.solver, coefs + intercepts, config)
+                converged = run_first_order(
+                    network,
+                    params,
+                    self._optimizer,
+                    X,
+                    Y,
+                    sample_weight,
+                    config,
+                    history,
+                    rng,
+                    validation=validation,
+                    max_epochs=1 if incremental else None,
+                )
+
+        if early_stopping and history.best_params is not None and history.diverged_epoch is None:
+            coefs[:], intercepts[:] = history.best_params
+        self._store(coefs, intercepts, history, early_stopping)
+        self._warn(converged, incremental)
+        return self
+
+    def _validation_split(self, X, Y, sample_weight, rng):
+        n_val = int(np.ceil(self.validation_fraction * X.shape[0]))
+        if n_val < 2 or X.shape[0] - n_val < 1:
+            raise ValueError(
+                f"early_stopping with validation_fraction={self.validation_fraction} "
+                f"leaves {n_val} validation and {X.shape[0] - n_val} training samples "
+                f"out of n_samples={X.shape[0]}; need at least 2 and 1."
+            )
+        arrays = (X, Y) if sample_weight is None else (X, Y, sample_weight)
+        split = train_test_split(*arrays, test_size=n_val, random_state=rng)
+        X_tr, X_val, Y_tr, Y_val = split[:4]
+        sw_tr, sw_val = (split[4], split[5]) if sample_weight is not None else (None, None)
+        return X_tr, Y_tr, sw_tr, (X_val, Y_val, sw_val)
+
+    def _store(self, coefs, intercepts, history, early_stopping):
+        self.coefs_ = list(coefs)
+        self.intercepts_ = list(intercepts)
+        self.n_outputs_ = coefs[-1].shape[-1]
+        self.n_layers_ = len(coefs) + 1
+        self.out_activation_ = self._network.activations[-1].name
+        self.n_iter_ = history.n_iter
+        self.t_ = history.t
+        self.loss_curve_ = list(history.loss_curve)
+        self.rmse_curve_ = (
+            np.vstack(history.rmse_curve)
+            if history.rmse_curve
+            else np.empty((0, self.n_outputs_))
+        )
+        self.loss_ = self.loss_curve_[-1] if self.loss_curve_ else np.nan
+        if early_stopping:
+            self.validation_scores_ = list(history.validation_scores)
+            self.best_validation_score_ = history.best_validation_score
+            self.best_loss_ = None
+        else:
+            self.validation_scores_ = None
+            self.best_validation_score_ = None
+            self.best_loss_ = min(self.loss_curve_) if self.loss_curve_ else np.nan
+        self.diverged_ = history.diverged_epoch is not None
+        self.diverged_epoch_ = history.diverged_epoch
+
+    def _warn(self, converged, incremental):
+        if self.diverged_:
+            warnings.warn(
+                f"{type(self).__name__} diverged at epoch {self.diverged_epoch_} with "
+                f"learning_rate_init={self.learning_rate_init}: the loss or the "
+                "weights overflowed or blew up a million-fold. Training stopped and "
+                "the last weights with a finite loss were kept (diverged_=True). "
+                "Standardise X and y or lower learning_rate_init.",
+                ConvergenceWarning,
+            )
+        elif not converged and not incremental:
+            warnings.warn(
+                f"{type(self).__name__} with solver={self.solver!r}: maximum "
+                f"iterations ({self.max_iter}) reached and the optimisation has not "
+                "converged yet.",
+                ConvergenceWarning,
+            )
+
+    # ------------------------------------------------------------------ #
+    # Prediction
+    # ------------------------------------------------------------------ #
+
+    def predict(self, X):
+        """Predict with the fitted network.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+
+        Returns
+        -------
+        y : ndarray of shape (n_samples,) or (n_samples, n_outputs)
+            One-dimensional when the network has a single output.
+
+        Raises
+        ------
+        ValueError
+            When a prediction is not finite (never returned silently).
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=(np.float64, np.float32))
+        coefs = [c.astype(X.dtype, copy=False) for c in self.coefs_]
+        intercepts = [b.astype(X.dtype, copy=False) for b in self.intercepts_]
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            Y = predict(self._network, coefs, intercepts, X)
+        bad = ~np.isfinite(Y).all(axis=1)
+        if bad.any():
+            rows = np.flatnonzero(bad)
+            hint = (
+                f" The model diverged at epoch {self.diverged_epoch_} during fit."
+                if self.diverged_
+                else " The inputs are probably far outside the training range."
+            )
+            raise ValueError(
+                f"{type(self).__name__} produced non-finite predictions for "
+                f"{rows.size} row(s) of X (first rows: {rows[:10].tolist()}).{hint}"
+            )
+        return Y.ravel() if Y.shape[1] == 1 else Y
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        return tags
+
+
+_PARAMS_DOC = """
+    Parameters
+    ----------
+    hidden_layer_sizes : array-like of shape (n_layers - 2,), default=(20,)
+        Width of each hidden layer (the paper uses one layer of 20 units).
+    hidden_activation : str or (callable, callable), default={hidden!r}
+        Activation of every hidden layer: a name from
+        :data:`sklearn_qann.activations.ACTIVATIONS` or a ``(function,
+        derivative)`` pair of vectorised callables.
+    output_activation : str or (callable, callable), default={output!r}
+        Activation of the output layer, as ``hidden_activation``.
+    solver : {{'gd', 'sgd', 'adam', 'lbfgs'}}, default='gd'
+        'gd' is full-batch gradient descent (the paper's), 'sgd' mini-batch
+        gradient descent with momentum, 'adam' the Adam optimiser and 'lbfgs'
+        SciPy's L-BFGS-B.
+    alpha : float, default=0.0
+        Strength of the L2 penalty on the weights.
+    batch_size : int or 'auto', default='auto'
+        Mini-batch size for 'sgd' and 'adam' ('auto': ``min(200, n_samples)``).
+        Ignored by 'gd' (full batch) and 'lbfgs'.
+    learning_rate_init : float, default={lr}
+        Step size of the iterative solvers; the default is the value the paper's
+        particle swarm search found for the {kind} (Table 3).
+    max_iter : int, default=5000
+        Epochs (or L-BFGS iterations).
+    shuffle : bool, default=True
+        Shuffle the samples every epoch ('sgd', 'adam').
+    random_state : int, RandomState instance or None, default=None
+        Seeds the weights, the shuffling and the early-stopping split.
+    tol : float, default=1e-4
+        Training stops when the loss (or the validation score with
+        ``early_stopping``) has not improved by ``tol`` for
+        ``n_iter_no_change`` consecutive epochs. ``tol=0`` trains the full
+        ``max_iter`` epochs unless the loss goes up.
+    verbose : bool, default=False
+        Print the loss of every epoch.
+    warm_start : bool, default=False
+        Start ``fit`` from the previous solution.
+    momentum : float, default=0.9
+        Momentum of 'sgd'.
+    nesterovs_momentum : bool, default=True
+        Use Nesterov's momentum with 'sgd'.
+    early_stopping : bool, default=False
+        Hold out ``validation_fraction`` of the training data, stop when its
+        R^2 stops improving and keep the best weights.
+    validation_fraction : float, default=0.1
+        Share of the training data held out for early stopping.
+    beta_1, beta_2 : float, default=0.9, 0.999
+        Adam's moment decay rates.
+    epsilon : float, default=1e-8
+        Adam's numerical-stability term.
+    n_iter_no_change : int, default=10
+        Epochs without improvement before stopping.
+    max_fun : int, default=15000
+        Maximum loss evaluations of 'lbfgs'.
+
+    Attributes
+    ----------
+    coefs_ : list of ndarray
+        Weight matrix of each layer, ``coefs_[i]`` of shape (n_in, n_out).
+    intercepts_ : list of ndarray
+        Bias vector of each layer.
+    loss_ : float
+        Loss at the last epoch.
+    best_loss_ : float or None
+        Lowest training loss (None with early stopping).
+    loss_curve_ : list of float
+        Loss (half the weighted MSE plus the penalty) at each epoch.
+    rmse_curve_ : ndarray of shape (n_iter_, n_outputs_)
+        Training RMSE of each output at each epoch, in the units of ``y``:
+        the paper's per-target cost curves.
+    validation_scores_ : list of float or None
+        Validation R^2 at each epoch with early stopping, else None.
+    best_validation_score_ : float or None
+        Best validation R^2 with early stopping, else None.
+    n_iter_ : int
+        Epochs run.
+    t_ : int
+        Training samples seen.
+    n_layers_ : int
+        Number of layers, input and output included.
+    n_outputs_ : int
+        Number of outputs.
+    out_activation_ : str
+        Name of the output activation ('custom' for a user pair).
+    diverged_ : bool
+        True when training was cut short because the loss stopped being finite
+        or grew a million-fold over its first value (too large a learning
+        rate); the weights are then the last ones with a finite loss.
+    diverged_epoch_ : int or None
+        The epoch at which it did.
+    n_features_in_ : int
+        Number of features seen during fit.
+    feature_names_in_ : ndarray of shape (n_features_in_,)
+        Names of the features, when X has string column names.
+"""
+
+
+class QANNRegressor(_BaseQuantumMLP):
+    __doc__ = (
+        """Quantum-inspired neural network regressor (the paper's QANN).
+
+    A multi-layer perceptron whose activations are qubit measurement
+    probabilities: Q-ReLU (``z * sin(pi/2 sigmoid(z))^2``) in the hidden layers
+    and Q-Linear at the output, trained on the mean squared error with exact
+    gradients.
+"""
+        + _PARAMS_DOC.format(
+            hidden="qrelu", output="qlinear", lr=PAPER_LEARNING_RATES["QANN"], kind="QANN"
+        )
+        + """
+    See Also
+    --------
+    CANNRegressor : The classical counterpart (ReLU hidden, identity output).
+
+    Examples
+    --------
+    >>> from sklearn.datasets import make_regression
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from sklearn.preprocessing import StandardScaler
+    >>> from sklearn_qann import QANNRegressor
+    >>> X, y = make_regression(n_samples=200, n_features=5, noise=0.1, random_state=0)
+    >>> model = make_pipeline(StandardScaler(), QANNRegressor(solver="lbfgs",
+    ...                       max_iter=500, random_state=0))
+    >>> model.fit(X, y / y.std()).score(X, y / y.std()) > 0.99
+    True
+"""
+    )
+
+    def __init__(
+        self,
+        *,
+        hidden_layer_sizes=(20,),
+        hidden_activation="qrelu",
+        output_activation="qlinear",
+        solver="gd",
+        alpha=0.0,
+        batch_size="auto",
+        learning_rate_init=PAPER_LEARNING_RATES["QANN"],
+        max_iter=5000,
+        shuffle=True,
+        random_state=None,
+        tol=1e-4,
+        verbose=False,
+        warm_start=False,
+        momentum=0.9,
+        nesterovs_momentum=True,
+        early_stopping=False,
+        validation_fraction=0.1,
+        beta_1=0.9,
+        beta_2=0.999,
+        epsilon=1e-8,
+        n_iter_no_change=10,
+        max_fun=15000,
+    ):
+        super().__init__(
+            hidden_layer_sizes=hidden_layer_sizes,
+            hidden_activation=hidden_activation,
+            output_activation=output_activation,
+            solver=solver,
+            alpha=alpha,
+            batch_size=batch_size,
+            learning_rate_init=learning_rate_init,
+            max_iter=max_iter,
+            shuffle=shuffle,
+            random_state=random_state,
+            tol=tol,
+            verbose=verbose,
+            warm_start=warm_start,
+            momentum=momentum,
+            nesterovs_momentum=nesterovs_momentum,
+            early_stopping=early_stopping,
+            validation_fraction=validation_fraction,
+            beta_1=beta_1,
+            beta_2=beta_2,
+            epsilon=epsilon,
+            n_iter_no_change=n_iter_no_change,
+            max_fun=max_fun,
+        )
+
+
+class CANNRegressor(_BaseQuantumMLP):
+    __doc__ = (
+        """Classical neural network regressor (the paper's CANN).
+
+    The same network and training as :class:`QANNRegressor` with classical
+    activations: ReLU in the hidden layers and the identity at the output.
+"""
+        + _PARAMS_DOC.format(
+            hidden="relu", output="identity", lr=PAPER_LEARNING_RATES["CANN"], kind="CANN"
+        )
+        + """
+    See Also
+    --------
+    QANNRegressor : The quantum-inspired counterpart.
+    sklearn.neural_network.MLPRegressor : scikit-learn's own perceptron.
+
+    Examples
+    --------
+    >>> from sklearn.datasets import make_regression
+    >>> from sklearn_qann import CANNRegressor
+    >>> X, y = make_regression(n_samples=200, n_features=5, noise=0.1, random_state=0)
+    >>> model = CANNRegressor(solver="lbfgs", max_iter=500, random_state=0)
+    >>> model.fit(X, y / y.std()).predict(X[:3]).shape
+    (3,)
+"""
+    )
+
+    def __init__(
+        self,
+        *,
+        hidden_layer_sizes=(20,),
+        hidden_activation="relu",
+        output_activation="identity",
+        solver="gd",
+        alpha=0.0,
+        batch_size="auto",
+        learning_rate_init=PAPER_LEARNING_RATES["CANN"],
+        max_iter=5000,
+        shuffle=True,
+        random_state=None,
+        tol=1e-4,
+        verbose=False,
+        warm_start=False,
+        momentum=0.9,
+        nesterovs_momentum=True,
+        early_stopping=False,
+        validation_fraction=0.1,
+        beta_1=0.9,
+        beta_2=0.999,
+        epsilon=1e-8,
+        n_iter_no_change=10,
+        max_fun=15000,
+    ):
+        super().__init__(
+            hidden_layer_sizes=hidden_layer_sizes,
+            hidden_activation=hidden_activation,
+            output_activation=output_activation,
+            solver=solver,
+            alpha=alpha,
+            batch_size=batch_size,
+            learning_rate_init=learning_rate_init,
+            max_iter=max_iter,
+            shuffle=shuffle,
+            random_state=random_state,
+            tol=tol,
+            verbose=verbose,
+            warm_start=warm_start,
+            momentum=momentum,
+            nesterovs_momentum=nesterovs_momentum,
+            early_stopping=early_stopping,
+            validation_fraction=validation_fraction,
+            beta_1=beta_1,
+            beta_2=beta_2,
+            epsilon=epsilon,
+            n_iter_no_change=n_iter_no_change,
+            max_fun=max_fun,
+        )

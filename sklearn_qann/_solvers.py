@@ -1,0 +1,347 @@
+"""Training loops on top of the pure kernels of :mod:`sklearn_qann._network`.
+
+Four solvers, named as in scikit-learn where they exist there:
+
+- ``"gd"``: full-batch gradient descent, the paper's solver;
+- ``"sgd"``: mini-batch gradient descent with (Nesterov) momentum;
+- ``"adam"``: Kingma & Ba (2015);
+- ``"lbfgs"``: SciPy's L-BFGS-B on the flattened parameters.
+
+Every update is applied out of place and checked for finiteness first, so a
+diverging run (the paper's unnormalised inputs with a large learning rate make
+the loss blow up and overflow) stops at once and keeps the last weights that
+gave a finite loss, at no copying cost.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from ._network import all_finite, loss_and_gradients, pack, predict, unpack
+
+#: Training is declared diverged when the loss is not finite or exceeds this
+#: many times its first value (or 1, when that is smaller): gradient descent
+#: with too large a step grows the loss geometrically, and healthy training
+#: never climbs six orders of magnitude above where it started.
+DIVERGENCE_FACTOR = 1e6
+
+# --------------------------------------------------------------------------- #
+# First-order optimisers: ``updates(grads) -> deltas`` with internal state
+# --------------------------------------------------------------------------- #
+
+
+class GradientDescent:
+    """Plain gradient descent: ``delta = -lr * grad``."""
+
+    def __init__(self, params, learning_rate):
+        self.learning_rate = learning_rate
+
+    def updates(self, grads):
+        lr = self.learning_rate
+        return [-lr * g for g in grads]
+
+
+class MomentumSGD:
+    """Gradient descent with classical or Nesterov momentum (as sklearn's MLP)."""
+
+    def __init__(self, params, learning_rate, momentum=0.9, nesterov=True):
+        self.learning_rate = learning_rate
+        self.momentum = momentum
+        self.nesterov = nesterov
+        self.velocities = [np.zeros_like(p) for p in params]
+
+    def updates(self, grads):
+        lr, mu = self.learning_rate, self.momentum
+        self.velocities = [mu * v - lr * g for v, g in zip(self.velocities, grads)]
+        if self.nesterov:
+            return [mu * v - lr * g for v, g in zip(self.velocities, grads)]
+        return list(self.velocities)
+
+
+class Adam:
+    """Adam with bias correction folded into the step size."""
+
+    def __init__(self, params, learning_rate, beta_1=0.9, beta_2=0.999, epsilon=1e-8):
+        self.learning_rate = learning_rate
+        self.beta_1, self.beta_2, self.epsilon = beta_1, beta_2, epsilon
+        self.t = 0
+        self.ms = [np.zeros_like(p) for p in params]
+        self.vs = [np.zeros_like(p) for p in params]
+
+    def updates(self, grads):
+        b1, b2 = self.beta_1, self.beta_2
+        self.t += 1
+        self.ms = [b1 * m + (1 - b1) * g for m, g in zip(self.ms, grads)]
+        self.vs = [b2 * v + (1 - b2) * (g * g) for v, g in zip(self.vs, grads)]
+        step = self.learning_rate * np.sqrt(1 - b2**self.t) / (1 - b1**self.t)
+        return [-step * m / (np.sqrt(v) + self.epsilon) for m, v in zip(self.ms, self.vs)]
+
+
+def make_optimizer(solver, params, config):
+    """Build the first-order optimiser named ``solver`` from a :class:`TrainConfig`."""
+    if solver == "gd":
+        return GradientDescent(params, config.learning_rate_init)
+    if solver == "sgd":
+        return MomentumSGD(
+            params, config.learning_rate_init, config.momentum, config.nesterovs_momentum
+        )
+    if solver == "adam":
+        return Adam(
+            params, config.learning_rate_init, config.beta_1, config.beta_2, config.epsilon
+        )
+    raise ValueError(f"No first-order optimiser for solver={solver!r}.")
+
+
+# --------------------------------------------------------------------------- #
+# Training state and configuration
+# --------------------------------------------------------------------------- #
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything a training run reads; built once by the estimator."""
+
+    solver: str
+    learning_rate_init: float
+    max_iter: int
+    alpha: float = 0.0
+    batch_size: int | None = None  # None: full batch
+    shuffle: bool = True
+    tol: float = 1e-4
+    n_iter_no_change: int = 10
+    momentum: float = 0.9
+    nesterovs_momentum: bool = True
+    beta_1: float = 0.9
+    beta_2: float = 0.999
+    epsilon: float = 1e-8
+    max_fun: int = 15000
+    verbose: bool = False
+
+
+@dataclass
+class TrainHistory:
+    """What a run records; kept across ``warm_start`` and ``partial_fit`` calls."""
+
+    loss_curve: list = field(default_factory=list)
+    rmse_curve: list = field(default_factory=list)
+    validation_scores: list = field(default_factory=list)
+    best_loss: float = np.inf
+    best_validation_score: float = -np.inf
+    no_improvement_count: int = 0
+    n_iter: int = 0
+    t: int = 0  # samples seen, as sklearn's ``t_``
+    diverged_epoch: int | None = None
+    reference_loss: float | None = None  # first loss seen, for the blow-up test
+    best_params: tuple | None = None
+
+
+def _r2(Y, Y_pred, sample_weight):
+    """Uniform-average R^2 (the validation score of scikit-learn's MLP)."""
+    w = np.ones(len(Y)) if sample_weight is None else sample_weight
+    mean = np.average(Y, axis=0, weights=w)
+    ss_res = (w[:, None] * (Y - Y_pred) ** 2).sum(axis=0)
+    ss_tot = (w[:, None] * (Y - mean) ** 2).sum(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r2 = np.where(ss_tot > 0, 1 - ss_res / ss_tot, np.where(ss_res > 0, 0.0, 1.0))
+    return float(np.mean(r2))
+
+
+def _update_no_improvement(history, config, validation):
+    """scikit-learn's stopping rule on the loss or on the validation score."""
+    if validation is not None:
+        score = history.validation_scores[-1]
+        if score < history.best_validation_score + config.tol:
+            history.no_improvement_count += 1
+        else:
+            history.no_improvement_count = 0
+        return score > history.best_validation_score
+    loss = history.loss_curve[-1]
+    if loss > history.best_loss - config.tol:
+        history.no_improvement_count += 1
+    else:
+        history.no_improvement_count = 0
+    if loss < history.best_loss:
+        history.best_loss = loss
+    return False
+
+
+# --------------------------------------------------------------------------- #
+# The epoch loop of the first-order solvers
+# --------------------------------------------------------------------------- #
+
+
+def _batches(n_samples, batch_size, rng, shuffle):
+    if batch_size is None or batch_size >= n_samples:
+        yield None  # full batch: no indexing copy
+        return
+    order = rng.permutation(n_samples) if shuffle else np.arange(n_samples)
+    for start in range(0, n_samples, batch_size):
+        yield order[start : start + batch_size]
+
+
+def run_first_order(
+    network,
+    params,
+    optimizer,
+    X,
+    Y,
+    sample_weight,
+    config,
+    history,
+    rng,
+    *,
+    validation=None,
+    max_epochs=None,
+):
+    """Train in place of ``params`` with a first-order optimiser.
+
+    Parameters
+    ----------
+    network : Network
+    params : list
+        ``[coefs, intercepts]``, two lists of arrays; replaced item by item.
+    optimizer : GradientDescent, MomentumSGD or Adam
+    X, Y, sample_weight : ndarrays (``sample_weight`` may be None)
+    config : TrainConfig
+    history : TrainHistory
+        Appended to.
+    rng : numpy.random.RandomState
+        For shuffling mini-batches.
+    validation : tuple (X_val, Y_val, sw_val) or None
+        Early stopping data.
+    max_epochs : int, default=None
+        Epochs to run in this call (``config.max_iter`` when None).
+
+    Returns
+    -------
+    converged : bool
+        True when the stopping rule fired before ``max_epochs``.
+    """
+    coefs, intercepts = params
+    n_layers = len(coefs)
+    n_samples, n_outputs = Y.shape
+    w_total = n_samples if sample_weight is None else sample_weight.sum()
+    max_epochs = config.max_iter if max_epochs is None else max_epochs
+    previous = (coefs[:], intercepts[:])
+
+    for _ in range(max_epochs):
+        epoch = history.n_iter + 1
+        epoch_loss = 0.0
+        epoch_sq = np.zeros(n_outputs)
+        for idx in _batches(n_samples, config.batch_size, rng, config.shuffle):
+            if idx is None:
+                Xb, Yb, swb = X, Y, sample_weight
+            else:
+                Xb, Yb = X[idx], Y[idx]
+                swb = None if sample_weight is None else sample_weight[idx]
+            loss, cg, ig, rmse = loss_and_gradients(
+                network, coefs, intercepts, Xb, Yb, sample_weight=swb, alpha=config.alpha
+            )
+            if history.reference_loss is None:
+                history.reference_loss = float(loss)
+            if not loss <= DIVERGENCE_FACTOR * max(history.reference_loss, 1.0):
+                # NaN, overflow or a blow-up: the last update caused it, so go
+                # back to the weights that gave a finite, sane loss.
+                coefs[:], intercepts[:] = previous
+                history.diverged_epoch = epoch
+                return False
+            new = [p + d for p, d in zip(coefs + intercepts, optimizer.updates(cg + ig))]
+            if not all_finite(new):
+                history.diverged_epoch = epoch
+                return False
+            previous = (coefs[:], intercepts[:])  # references only: updates are out of place
+            coefs[:] = new[:n_layers]
+            intercepts[:] = new[n_layers:]
+            w_b = len(Yb) if swb is None else swb.sum()
+            epoch_loss += float(loss) * w_b
+            epoch_sq += rmse * rmse * w_b
+
+        history.n_iter = epoch
+        history.t += n_samples
+        history.loss_curve.append(epoch_loss / w_total)
+        history.rmse_curve.append(np.sqrt(epoch_sq / w_total))
+        if validation is not None:
+            X_val, Y_val, sw_val = validation
+            history.validation_scores.append(
+                _r2(Y_val, predict(network, coefs, intercepts, X_val), sw_val)
+            )
+        if config.verbose:
+            msg = f"Iteration {epoch}, loss = {history.loss_curve[-1]:.8f}"
+            if validation is not None:
+                msg += f", validation score = {history.validation_scores[-1]:.6f}"
+            print(msg)
+
+        if _update_no_improvement(history, config, validation):
+            history.best_validation_score = history.validation_scores[-1]
+            history.best_params = ([c.copy() for c in coefs], [b.copy() for b in intercepts])
+        if history.no_improvement_count > config.n_iter_no_change:
+            return True
+    return False
+
+
+# --------------------------------------------------------------------------- #
+# L-BFGS
+# --------------------------------------------------------------------------- #
+
+
+def run_lbfgs(network, params, X, Y, sample_weight, config, history):
+    """Train ``params`` in place with SciPy's L-BFGS-B.
+
+    Returns
+    -------
+    converged : bool
+    """
+    coefs, intercepts = params
+    dtype = X.dtype
+    cache = {"theta": None, "rmse": None, "best": (np.inf, None)}
+
+    def fun(theta):
+        c, b = unpack(theta, network, dtype)
+        loss, cg, ig, rmse = loss_and_gradients(
+            network, c, b, X, Y, sample_weight=sample_weight, alpha=config.alpha
+        )
+        loss = float(loss)
+        grad = pack(cg, ig).astype(np.float64)
+        if not (np.isfinite(loss) and np.isfinite(grad).all()):
+            # An infinite value makes the line search back off instead of failing.
+            return np.inf, np.zeros_like(theta)
+        cache["theta"], cache["rmse"] = theta.copy(), rmse
+        if loss < cache["best"][0]:
+            cache["best"] = (loss, theta.copy())
+        return loss, grad
+
+    def callback(intermediate_result):
+        if cache["theta"] is None or not np.array_equal(intermediate_result.x, cache["theta"]):
+            fun(intermediate_result.x)
+        history.n_iter += 1
+        history.loss_curve.append(float(intermediate_result.fun))
+        history.rmse_curve.append(np.asarray(cache["rmse"], dtype=float))
+        if config.verbose:
+            print(f"Iteration {history.n_iter}, loss = {history.loss_curve[-1]:.8f}")
+
+    theta0 = pack(coefs, intercepts).astype(np.float64)
+    first_loss, _ = fun(theta0)
+    if not np.isfinite(first_loss):
+        history.diverged_epoch = history.n_iter + 1
+        return False
+    result = scipy.optimize.minimize(
+        fun,
+        theta0,
+        jac=True,
+        method="L-BFGS-B",
+        callback=callback,
+        options={
+            "maxiter": config.max_iter,
+            "maxfun": config.max_fun,
+            "gtol": config.tol,
+        },
+    )
+    theta = result.x if np.isfinite(result.x).all() else cache["best"][1]
+    new_coefs, new_intercepts = unpack(theta, network, dtype)
+    coefs[:] = new_coefs
+    intercepts[:] = new_intercepts
+    history.t += X.shape[0] * max(history.n_iter, 1)
+    return bool(result.status == 0)
