@@ -25,6 +25,7 @@ what the training loop calls).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -38,6 +39,24 @@ HALF_PI = np.pi / 2
 # --------------------------------------------------------------------------- #
 
 
+def _on_float_arrays(func):
+    """Let a public function take scalars, lists and integers.
+
+    The kernels work in place on float arrays of at least one dimension; this
+    converts the input and gives the result the input's shape back.
+    """
+
+    @functools.wraps(func)
+    def wrapper(z):
+        z = np.asarray(z)
+        if z.dtype.kind != "f":
+            z = z.astype(np.float64)
+        return func(np.atleast_1d(z)).reshape(z.shape)
+
+    return wrapper
+
+
+
 def _half_angle_terms(z):
     """Shared pieces of the qubit angle ``theta = pi/2 sigmoid(z)``.
 
@@ -48,10 +67,15 @@ def _half_angle_terms(z):
     quantum activations within a small factor of ReLU's cost.
     """
     pos = z >= 0
-    e = np.exp(-np.abs(z))
-    r = 1 / (1 + e)  # sigmoid(|z|)
-    er = e * r  # sigmoid(-|z|) = min(sigmoid(z), 1 - sigmoid(z))
-    small = np.sin(HALF_PI * er)
+    # In-place steps: this runs on every hidden unit of every epoch.
+    er = np.abs(z)
+    np.negative(er, out=er)
+    np.exp(er, out=er)  # exp(-|z|), never overflows
+    r = er + 1.0
+    np.reciprocal(r, out=r)  # sigmoid(|z|)
+    er *= r  # sigmoid(-|z|) = min(sigmoid(z), 1 - sigmoid(z))
+    small = er * HALF_PI
+    np.sin(small, out=small)
     p_small = small * small
     return pos, r, er, small, p_small
 
@@ -63,15 +87,25 @@ def _qubit_probs(z):
     return np.where(pos, p_big, p_small), np.where(pos, p_small, p_big)
 
 
-def _qubit_terms(z):
-    """Return ``(P1, P0, dP1/dz)``.
+def _qubit_slope(z):
+    """Return ``(pos, P_small, P_big, dP1/dz)``: ``P1`` is ``P_big`` where ``pos``.
 
     ``dP1/dz = 2 sin(theta) cos(theta) dtheta/dz`` with
     ``dtheta/dz = pi/2 sigmoid(z) sigmoid(-z)``.
     """
     pos, r, er, small, p_small = _half_angle_terms(z)
-    p_big = 1 - p_small
-    dp1 = np.pi * small * np.sqrt(p_big) * r * er
+    p_big = 1.0 - p_small
+    dp1 = np.sqrt(p_big)  # the larger of sin(theta), cos(theta)
+    dp1 *= small
+    dp1 *= r
+    dp1 *= er
+    dp1 *= np.pi
+    return pos, p_small, p_big, dp1
+
+
+def _qubit_terms(z):
+    """Return ``(P1, P0, dP1/dz)``."""
+    pos, p_small, p_big, dp1 = _qubit_slope(z)
     return np.where(pos, p_big, p_small), np.where(pos, p_small, p_big), dp1
 
 
@@ -127,6 +161,7 @@ def tanh_derivative(z):
 # --------------------------------------------------------------------------- #
 
 
+@_on_float_arrays
 def qsigmoid(z):
     """Quantum-inspired sigmoid: the probability ``P1(z) = sin(pi/2 sigmoid(z))^2``.
 
@@ -139,11 +174,13 @@ def qsigmoid(z):
     return _qubit_probs(z)[0]
 
 
+@_on_float_arrays
 def qsigmoid_derivative(z):
     """Derivative of :func:`qsigmoid`: ``dP1/dz``."""
     return _qubit_terms(z)[2]
 
 
+@_on_float_arrays
 def qrelu(z):
     """Quantum-inspired ReLU: ``z * P1(z)``, a smooth SiLU-like gate.
 
@@ -156,15 +193,17 @@ def qrelu(z):
     >>> round(float(qrelu(-1.0)), 3)
     -0.168
     """
-    return np.asarray(z) * qsigmoid(z)
+    return z * _qubit_probs(z)[0]
 
 
+@_on_float_arrays
 def qrelu_derivative(z):
     """Derivative of :func:`qrelu`: ``P1 + z dP1/dz``."""
     p1, _, dp1 = _qubit_terms(z)
     return p1 + z * dp1
 
 
+@_on_float_arrays
 def qlinear(z):
     """Quantum-inspired linear: ``z * P0(z)`` for ``z < 0``, ``z * P1(z)`` otherwise.
 
@@ -178,13 +217,14 @@ def qlinear(z):
     (0.0, 50.0)
     """
     p1, p0 = _qubit_probs(z)
-    return np.asarray(z) * np.where(np.asarray(z) < 0, p0, p1)
+    return z * np.where(z < 0, p0, p1)
 
 
+@_on_float_arrays
 def qlinear_derivative(z):
     """Derivative of :func:`qlinear`: ``P0 - z dP1/dz`` (z < 0), ``P1 + z dP1/dz``."""
     p1, p0, dp1 = _qubit_terms(z)
-    neg = np.asarray(z) < 0
+    neg = z < 0
     zd = z * dp1
     return np.where(neg, p0 - zd, p1 + zd)
 
@@ -214,24 +254,25 @@ def _tanh_vd(z):
 
 
 def _qsigmoid_vd(z):
-    p1, _, dp1 = _qubit_terms(z)
-    return p1, dp1
+    pos, p_small, p_big, dp1 = _qubit_slope(z)
+    return np.where(pos, p_big, p_small), dp1
 
 
 def _qrelu_vd(z):
-    p1, _, dp1 = _qubit_terms(z)
+    pos, p_small, p_big, dp1 = _qubit_slope(z)
+    p1 = np.where(pos, p_big, p_small)
     dp1 *= z
-    dp1 += p1
+    dp1 += p1  # P1 + z dP1/dz
     p1 *= z
     return p1, dp1
 
 
 def _qlinear_vd(z):
     p1, p0, dp1 = _qubit_terms(z)
-    neg = z < 0
-    zd = z * dp1
-    prob = np.where(neg, p0, p1)
-    deriv = np.where(neg, p0 - zd, p1 + zd)
+    dp1 *= z
+    pos = z >= 0
+    deriv = np.where(pos, p1 + dp1, p0 - dp1)
+    prob = np.where(pos, p1, p0)
     prob *= z
     return prob, deriv
 
