@@ -68,8 +68,10 @@ def main(argv=None):
             best[name] = min(best[name], time_per_epoch(est, X, Y))
 
     base = best["MLPRegressor"]
-    print(f"20-20-2 network, 1000 x 20 data, full batch, {args.epochs} epochs, "
-          f"best of {args.repeats}")
+    print(
+        f"20-20-2 network, 1000 x 20 data, full batch, {args.epochs} epochs, "
+        f"best of {args.repeats}"
+    )
     print(f"{'estimator':<15} {'us/epoch':>10} {'ratio to MLP':>13}")
     for name, t in best.items():
         print(f"{name:<15} {t * 1e6:>10.1f} {t / base:>13.2f}")

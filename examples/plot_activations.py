@@ -39,7 +39,9 @@ for col, (classical, quantum) in enumerate(PAIRS):
     axes[1, col].set_xlabel("z")
 axes[0, 0].set_ylabel("f(z)")
 axes[1, 0].set_ylabel("f'(z)")
-fig.suptitle("Classical and quantum-inspired activations (Numbi et al. 2025, Figs. 3-5)")
+fig.suptitle(
+    "Classical and quantum-inspired activations (Numbi et al. 2025, Figs. 3-5)"
+)
 fig.tight_layout()
 
 # %%

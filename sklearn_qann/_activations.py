@@ -56,7 +56,6 @@ def _on_float_arrays(func):
     return wrapper
 
 
-
 def _half_angle_terms(z):
     """Shared pieces of the qubit angle ``theta = pi/2 sigmoid(z)``.
 

@@ -65,8 +65,14 @@ def run_study(n_train=1000, n_val=100, epochs=5000, noise_std=0.0, seed=0, out=p
     rows = []
     mean = Y_tr.mean(axis=0)
     rows.append(
-        dict(model="mean", protocol="baseline", seconds=0.0, diverged=False,
-             train=_rmse(Y_tr, mean), validation=_rmse(Y_val, mean))
+        dict(
+            model="mean",
+            protocol="baseline",
+            seconds=0.0,
+            diverged=False,
+            train=_rmse(Y_tr, mean),
+            validation=_rmse(Y_val, mean),
+        )
     )
     for (name, protocol), model in build_models(epochs, seed).items():
         t0 = time.perf_counter()
@@ -102,9 +108,11 @@ def run_study(n_train=1000, n_val=100, epochs=5000, noise_std=0.0, seed=0, out=p
         flag = "  (diverged)" if r["diverged"] else ""
         out(f"{r['model']:<6} {r['protocol']:<13} {values} {r['seconds']:>7.2f}{flag}")
     out("")
-    out(f"Total {time.perf_counter() - start:.1f} s. 'paper': unnormalised data, "
+    out(
+        f"Total {time.perf_counter() - start:.1f} s. 'paper': unnormalised data, "
         f"gradient descent, Table 3 learning rates, {epochs} epochs; "
-        "'standardised': scaled inputs and targets, L-BFGS.")
+        "'standardised': scaled inputs and targets, L-BFGS."
+    )
     return rows
 
 
@@ -116,13 +124,16 @@ def main(argv=None):
     parser.add_argument("--n-train", type=int, default=1000, help="training robots")
     parser.add_argument("--n-val", type=int, default=100, help="validation robots")
     parser.add_argument("--epochs", type=int, default=5000, help="training epochs")
-    parser.add_argument("--noise-std", type=float, default=0.0,
-                        help="position measurement noise in m")
+    parser.add_argument(
+        "--noise-std", type=float, default=0.0, help="position measurement noise in m"
+    )
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     args = parser.parse_args(argv)
     for name in ("n_train", "n_val", "epochs"):
         if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+            parser.error(
+                f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
+            )
     if args.noise_std < 0:
         parser.error(f"--noise-std must be >= 0, got {args.noise_std}")
     run_study(args.n_train, args.n_val, args.epochs, args.noise_std, args.seed)

@@ -65,12 +65,14 @@ def init_params(network, random_state, dtype=np.float64, leading_shape=()):
         factor = 2.0 if act.name in ("logistic", "qsigmoid") else 6.0
         bound = np.sqrt(factor / (fan_in + fan_out))
         coefs.append(
-            random_state.uniform(-bound, bound, (*leading_shape, fan_in, fan_out))
-            .astype(dtype, copy=False)
+            random_state.uniform(
+                -bound, bound, (*leading_shape, fan_in, fan_out)
+            ).astype(dtype, copy=False)
         )
         intercepts.append(
-            random_state.uniform(-bound, bound, (*leading_shape, fan_out))
-            .astype(dtype, copy=False)
+            random_state.uniform(-bound, bound, (*leading_shape, fan_out)).astype(
+                dtype, copy=False
+            )
         )
     return coefs, intercepts
 

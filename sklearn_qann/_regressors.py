@@ -12,7 +12,11 @@ from sklearn.model_selection import train_test_split
 from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.metaestimators import available_if
-from sklearn.utils.validation import _check_sample_weight, check_is_fitted, validate_data
+from sklearn.utils.validation import (
+    _check_sample_weight,
+    check_is_fitted,
+    validate_data,
+)
 
 from ._activations import ACTIVATIONS, get_activation
 from ._network import Network, init_params, predict
@@ -47,12 +51,18 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
 
     _activation_constraint = [StrOptions(set(ACTIVATIONS)), tuple]
     _parameter_constraints: dict = {
-        "hidden_layer_sizes": ["array-like", Interval(Integral, 1, None, closed="left")],
+        "hidden_layer_sizes": [
+            "array-like",
+            Interval(Integral, 1, None, closed="left"),
+        ],
         "hidden_activation": _activation_constraint,
         "output_activation": _activation_constraint,
         "solver": [StrOptions({"gd", "sgd", "adam", "lbfgs"})],
         "alpha": [Interval(Real, 0, None, closed="left")],
-        "batch_size": [StrOptions({"auto"}), Interval(Integral, 1, None, closed="left")],
+        "batch_size": [
+            StrOptions({"auto"}),
+            Interval(Integral, 1, None, closed="left"),
+        ],
         "learning_rate_init": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "shuffle": ["boolean"],
@@ -175,7 +185,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
     def _config(self, n_samples):
         batch_size = None
         if self.solver in ("sgd", "adam"):
-            batch_size = min(200, n_samples) if self.batch_size == "auto" else self.batch_size
+            batch_size = (
+                min(200, n_samples) if self.batch_size == "auto" else self.batch_size
+            )
             if batch_size > n_samples:
                 warnings.warn(
                     f"Got batch_size={batch_size} larger than the sample size "
@@ -249,12 +261,18 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
             history.best_validation_score = -np.inf
             history.best_params = None
 
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        with np.errstate(
+            over="ignore", invalid="ignore", divide="ignore", under="ignore"
+        ):
             if self.solver == "lbfgs":
-                converged = run_lbfgs(network, params, X, Y, sample_weight, config, history)
+                converged = run_lbfgs(
+                    network, params, X, Y, sample_weight, config, history
+                )
             else:
                 if self._optimizer is None or not incremental:
-                    self._optimizer = make_optimizer(self.solver, coefs + intercepts, config)
+                    self._optimizer = make_optimizer(
+                        self.solver, coefs + intercepts, config
+                    )
                 converged = run_first_order(
                     network,
                     params,
@@ -269,7 +287,11 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
                     max_epochs=1 if incremental else None,
                 )
 
-        if early_stopping and history.best_params is not None and history.diverged_epoch is None:
+        if (
+            early_stopping
+            and history.best_params is not None
+            and history.diverged_epoch is None
+        ):
             coefs[:], intercepts[:] = history.best_params
         self._store(coefs, intercepts, history, early_stopping)
         self._warn(converged, incremental)
@@ -286,7 +308,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         arrays = (X, Y) if sample_weight is None else (X, Y, sample_weight)
         split = train_test_split(*arrays, test_size=n_val, random_state=rng)
         X_tr, X_val, Y_tr, Y_val = split[:4]
-        sw_tr, sw_val = (split[4], split[5]) if sample_weight is not None else (None, None)
+        sw_tr, sw_val = (
+            (split[4], split[5]) if sample_weight is not None else (None, None)
+        )
         return X_tr, Y_tr, sw_tr, (X_val, Y_val, sw_val)
 
     def _store(self, coefs, intercepts, history, early_stopping):
@@ -488,7 +512,10 @@ class QANNRegressor(_BaseQuantumMLP):
     gradients.
 """
         + _PARAMS_DOC.format(
-            hidden="qrelu", output="qlinear", lr=PAPER_LEARNING_RATES["QANN"], kind="QANN"
+            hidden="qrelu",
+            output="qlinear",
+            lr=PAPER_LEARNING_RATES["QANN"],
+            kind="QANN",
         )
         + """
     See Also
@@ -569,7 +596,10 @@ class CANNRegressor(_BaseQuantumMLP):
     activations: ReLU in the hidden layers and the identity at the output.
 """
         + _PARAMS_DOC.format(
-            hidden="relu", output="identity", lr=PAPER_LEARNING_RATES["CANN"], kind="CANN"
+            hidden="relu",
+            output="identity",
+            lr=PAPER_LEARNING_RATES["CANN"],
+            kind="CANN",
         )
         + """
     See Also

@@ -77,7 +77,9 @@ class Adam:
         self.ms = [b1 * m + (1 - b1) * g for m, g in zip(self.ms, grads)]
         self.vs = [b2 * v + (1 - b2) * (g * g) for v, g in zip(self.vs, grads)]
         step = self.learning_rate * np.sqrt(1 - b2**self.t) / (1 - b1**self.t)
-        return [-step * m / (np.sqrt(v) + self.epsilon) for m, v in zip(self.ms, self.vs)]
+        return [
+            -step * m / (np.sqrt(v) + self.epsilon) for m, v in zip(self.ms, self.vs)
+        ]
 
 
 def make_optimizer(solver, params, config):
@@ -86,11 +88,18 @@ def make_optimizer(solver, params, config):
         return GradientDescent(params, config.learning_rate_init)
     if solver == "sgd":
         return MomentumSGD(
-            params, config.learning_rate_init, config.momentum, config.nesterovs_momentum
+            params,
+            config.learning_rate_init,
+            config.momentum,
+            config.nesterovs_momentum,
         )
     if solver == "adam":
         return Adam(
-            params, config.learning_rate_init, config.beta_1, config.beta_2, config.epsilon
+            params,
+            config.learning_rate_init,
+            config.beta_1,
+            config.beta_2,
+            config.epsilon,
         )
     raise ValueError(f"No first-order optimiser for solver={solver!r}.")
 
@@ -238,7 +247,13 @@ def run_first_order(
                 Xb, Yb = X[idx], Y[idx]
                 swb = None if sample_weight is None else sample_weight[idx]
             loss, cg, ig, rmse = loss_and_gradients(
-                network, coefs, intercepts, Xb, Yb, sample_weight=swb, alpha=config.alpha
+                network,
+                coefs,
+                intercepts,
+                Xb,
+                Yb,
+                sample_weight=swb,
+                alpha=config.alpha,
             )
             if history.reference_loss is None:
                 history.reference_loss = float(loss)
@@ -248,11 +263,16 @@ def run_first_order(
                 coefs[:], intercepts[:] = previous
                 history.diverged_epoch = epoch
                 return False
-            new = [p + d for p, d in zip(coefs + intercepts, optimizer.updates(cg + ig))]
+            new = [
+                p + d for p, d in zip(coefs + intercepts, optimizer.updates(cg + ig))
+            ]
             if not all_finite(new):
                 history.diverged_epoch = epoch
                 return False
-            previous = (coefs[:], intercepts[:])  # references only: updates are out of place
+            previous = (
+                coefs[:],
+                intercepts[:],
+            )  # references only: updates are out of place
             coefs[:] = new[:n_layers]
             intercepts[:] = new[n_layers:]
             w_b = len(Yb) if swb is None else swb.sum()
@@ -276,7 +296,10 @@ def run_first_order(
 
         if _update_no_improvement(history, config, validation):
             history.best_validation_score = history.validation_scores[-1]
-            history.best_params = ([c.copy() for c in coefs], [b.copy() for b in intercepts])
+            history.best_params = (
+                [c.copy() for c in coefs],
+                [b.copy() for b in intercepts],
+            )
         if history.no_improvement_count > config.n_iter_no_change:
             return True
     return False
@@ -314,7 +337,9 @@ def run_lbfgs(network, params, X, Y, sample_weight, config, history):
         return loss, grad
 
     def callback(intermediate_result):
-        if cache["theta"] is None or not np.array_equal(intermediate_result.x, cache["theta"]):
+        if cache["theta"] is None or not np.array_equal(
+            intermediate_result.x, cache["theta"]
+        ):
             fun(intermediate_result.x)
         history.n_iter += 1
         history.loss_curve.append(float(intermediate_result.fun))

@@ -34,7 +34,9 @@ def fd_grid():
     where ReLU has a kink and no derivative)."""
     rng = np.random.default_rng(0)
     dense = np.linspace(-8, 8, 4001) + 1e-4
-    near_zero = np.concatenate([np.geomspace(1e-5, 1e-1, 50), -np.geomspace(1e-5, 1e-1, 50)])
+    near_zero = np.concatenate(
+        [np.geomspace(1e-5, 1e-1, 50), -np.geomspace(1e-5, 1e-1, 50)]
+    )
     random = rng.normal(scale=5, size=2000)
     large = np.array([-1e6, -1e4, -1e3, -100.0, -40.0, 40.0, 100.0, 1e3, 1e4, 1e6])
     return np.concatenate([dense, near_zero, random, large])
@@ -42,9 +44,15 @@ def fd_grid():
 
 def test_tables_have_the_same_names():
     assert set(ACTIVATIONS) == set(DERIVATIVES) == set(_VALUE_AND_DERIVATIVE)
-    assert {"identity", "relu", "logistic", "tanh", "qsigmoid", "qrelu", "qlinear"} == set(
-        ACTIVATIONS
-    )
+    assert {
+        "identity",
+        "relu",
+        "logistic",
+        "tanh",
+        "qsigmoid",
+        "qrelu",
+        "qlinear",
+    } == set(ACTIVATIONS)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -63,17 +71,25 @@ def test_fused_kernel_matches_tables(name):
     if derivative is None:  # identity: the backward pass treats it as 1
         np.testing.assert_array_equal(DERIVATIVES[name](z), 1.0)
     else:
-        np.testing.assert_allclose(derivative, DERIVATIVES[name](z), rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(
+            derivative, DERIVATIVES[name](z), rtol=1e-12, atol=1e-300
+        )
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 @pytest.mark.parametrize("name", NAMES)
 def test_stable_for_huge_inputs_and_keeps_dtype(name, dtype):
-    z = np.array([-1e6, -1e5, -1e3, -710, -89, -30, -1, 0, 1, 30, 89, 710, 1e3, 1e5, 1e6])
+    z = np.array(
+        [-1e6, -1e5, -1e3, -710, -89, -30, -1, 0, 1, 30, 89, 710, 1e3, 1e5, 1e6]
+    )
     z = z.astype(dtype)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        values = [ACTIVATIONS[name](z), DERIVATIVES[name](z), *_VALUE_AND_DERIVATIVE[name](z)]
+        values = [
+            ACTIVATIONS[name](z),
+            DERIVATIVES[name](z),
+            *_VALUE_AND_DERIVATIVE[name](z),
+        ]
     for v in values:
         if v is None:
             continue
@@ -106,7 +122,9 @@ def test_qsigmoid_identities():
     np.testing.assert_allclose(qsigmoid(z), (1 - np.cos(np.pi * s)) / 2, atol=1e-15)
     np.testing.assert_allclose(qsigmoid(z), np.sin(np.pi / 2 * s) ** 2, atol=1e-15)
     np.testing.assert_allclose(
-        DERIVATIVES["qsigmoid"](z), np.pi / 2 * np.sin(np.pi * s) * s * (1 - s), atol=1e-15
+        DERIVATIVES["qsigmoid"](z),
+        np.pi / 2 * np.sin(np.pi * s) * s * (1 - s),
+        atol=1e-15,
     )
 
 
@@ -125,7 +143,9 @@ def test_qsigmoid_saturates_faster_than_sigmoid():
 
 def test_qrelu_negative_lobe():
     assert qrelu(-1.0) == pytest.approx(-0.168, abs=5e-4)
-    res = minimize_scalar(qrelu, bounds=(-3, 0), method="bounded", options={"xatol": 1e-8})
+    res = minimize_scalar(
+        qrelu, bounds=(-3, 0), method="bounded", options={"xatol": 1e-8}
+    )
     assert res.fun == pytest.approx(-0.175, abs=5e-4)
     assert res.x == pytest.approx(-0.79, abs=5e-3)
 
@@ -172,21 +192,29 @@ def test_get_activation_by_name_and_pair():
 
 
 def test_get_activation_unknown_name():
-    with pytest.raises(ValueError, match=r"Unknown activation 'qsoftmax' for hidden_activation"):
+    with pytest.raises(
+        ValueError, match=r"Unknown activation 'qsoftmax' for hidden_activation"
+    ):
         get_activation("qsoftmax", "hidden_activation")
 
 
 def test_get_activation_not_a_pair():
-    with pytest.raises(ValueError, match=r"output_activation must be an activation name"):
+    with pytest.raises(
+        ValueError, match=r"output_activation must be an activation name"
+    ):
         get_activation((np.tanh,), "output_activation")
     with pytest.raises(ValueError, match=r"must be an activation name"):
         get_activation(3)
 
 
 def test_get_activation_shape_mismatch():
-    with pytest.raises(ValueError, match=r"derivative of the custom activation .* shape \(\)"):
+    with pytest.raises(
+        ValueError, match=r"derivative of the custom activation .* shape \(\)"
+    ):
         get_activation((np.tanh, lambda z: float(np.sum(z))), "hidden_activation")
-    with pytest.raises(ValueError, match=r"function of the custom activation .* shape \(12,\)"):
+    with pytest.raises(
+        ValueError, match=r"function of the custom activation .* shape \(12,\)"
+    ):
         get_activation((np.ravel, np.ones_like))
 
 
@@ -194,5 +222,7 @@ def test_get_activation_failing_callable():
     def broken(z):
         raise RuntimeError("boom")
 
-    with pytest.raises(ValueError, match=r"derivative of the custom activation .* failed.*boom"):
+    with pytest.raises(
+        ValueError, match=r"derivative of the custom activation .* failed.*boom"
+    ):
         get_activation((np.tanh, broken))

@@ -20,7 +20,9 @@ NAMES = sorted(ACTIVATIONS)
 
 
 def make_network(hidden, output, sizes=(3, 4, 2)):
-    acts = tuple(get_activation(hidden) for _ in sizes[1:-1]) + (get_activation(output),)
+    acts = tuple(get_activation(hidden) for _ in sizes[1:-1]) + (
+        get_activation(output),
+    )
     return Network(layer_sizes=sizes, activations=acts)
 
 
@@ -39,8 +41,12 @@ def numeric_gradient(network, coefs, intercepts, X, Y, sw, alpha, h=1e-6):
         up, down = theta.copy(), theta.copy()
         up[j] += h
         down[j] -= h
-        lu = loss_and_gradients(network, *unpack(up, network), X, Y, sample_weight=sw, alpha=alpha)[0]
-        ld = loss_and_gradients(network, *unpack(down, network), X, Y, sample_weight=sw, alpha=alpha)[0]
+        lu = loss_and_gradients(
+            network, *unpack(up, network), X, Y, sample_weight=sw, alpha=alpha
+        )[0]
+        ld = loss_and_gradients(
+            network, *unpack(down, network), X, Y, sample_weight=sw, alpha=alpha
+        )[0]
         grad[j] = (lu - ld) / (2 * h)
     return grad
 
@@ -68,7 +74,9 @@ def test_deep_network_gradient(hidden, output):
     network = make_network(hidden, output, sizes=(3, 5, 4, 2))
     X, Y, sw = make_problem(network.layer_sizes, seed=3)
     coefs, intercepts = init_params(network, np.random.RandomState(0))
-    _, cg, ig, _ = loss_and_gradients(network, coefs, intercepts, X, Y, sample_weight=sw, alpha=0.1)
+    _, cg, ig, _ = loss_and_gradients(
+        network, coefs, intercepts, X, Y, sample_weight=sw, alpha=0.1
+    )
     numeric = numeric_gradient(network, coefs, intercepts, X, Y, sw, 0.1)
     np.testing.assert_allclose(pack(cg, ig), numeric, rtol=1e-5, atol=1e-8)
 
@@ -77,7 +85,9 @@ def test_loss_and_rmse_definitions():
     network = make_network("qrelu", "qlinear")
     X, Y, sw = make_problem(network.layer_sizes)
     coefs, intercepts = init_params(network, np.random.RandomState(0))
-    loss, _, _, rmse = loss_and_gradients(network, coefs, intercepts, X, Y, sample_weight=sw)
+    loss, _, _, rmse = loss_and_gradients(
+        network, coefs, intercepts, X, Y, sample_weight=sw
+    )
     residual = predict(network, coefs, intercepts, X) - Y
     expected_rmse = np.sqrt(np.average(residual**2, axis=0, weights=sw))
     np.testing.assert_allclose(rmse, expected_rmse, rtol=1e-12)
@@ -107,7 +117,11 @@ def test_stack_of_networks_trains_like_each_one():
             alpha=alpha[k],
         )
         assert loss[k] == pytest.approx(one[0], rel=1e-12)
-        np.testing.assert_allclose(pack([c[k] for c in cg], [b[k] for b in ig]), pack(one[1], one[2]), rtol=1e-12)
+        np.testing.assert_allclose(
+            pack([c[k] for c in cg], [b[k] for b in ig]),
+            pack(one[1], one[2]),
+            rtol=1e-12,
+        )
         np.testing.assert_allclose(rmse[k], one[3], rtol=1e-12)
 
 

@@ -13,7 +13,12 @@ from sklearn.base import clone
 from sklearn.compose import TransformedTargetRegressor
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.metrics import r2_score
-from sklearn.model_selection import GridSearchCV, KFold, cross_val_score, train_test_split
+from sklearn.model_selection import (
+    GridSearchCV,
+    KFold,
+    cross_val_score,
+    train_test_split,
+)
 from sklearn.neural_network import MLPRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -81,7 +86,9 @@ def test_every_solver_decreases_the_loss(Regressor, solver, data):
     lr = {"gd": 0.1, "sgd": 0.01, "adam": 0.01, "lbfgs": 0.01}[solver]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
-        model = Regressor(solver=solver, learning_rate_init=lr, max_iter=200, random_state=0)
+        model = Regressor(
+            solver=solver, learning_rate_init=lr, max_iter=200, random_state=0
+        )
         model.fit(X, Y)
     assert model.loss_curve_[-1] < 0.5 * model.loss_curve_[0]
     assert model.n_iter_ == len(model.loss_curve_) == model.rmse_curve_.shape[0]
@@ -152,7 +159,9 @@ def test_rmse_curve_is_the_per_output_rmse_before_each_update(data):
 
 def test_fitted_attributes(data):
     X, Y = data
-    model = QANNRegressor(hidden_layer_sizes=(6, 5), max_iter=20, tol=0.0, random_state=0)
+    model = QANNRegressor(
+        hidden_layer_sizes=(6, 5), max_iter=20, tol=0.0, random_state=0
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         model.fit(X, Y)
@@ -224,19 +233,27 @@ def test_integer_weights_equal_repeated_rows(solver, data):
     X, Y = data
     X, Y = X[:60], Y[:60]
     w = np.random.default_rng(0).integers(0, 3, size=60)
-    kwargs = dict(solver=solver, learning_rate_init=0.1, max_iter=30, tol=0.0, random_state=0)
+    kwargs = dict(
+        solver=solver, learning_rate_init=0.1, max_iter=30, tol=0.0, random_state=0
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         weighted = QANNRegressor(**kwargs).fit(X, Y, sample_weight=w)
-        repeated = QANNRegressor(**kwargs).fit(np.repeat(X, w, axis=0), np.repeat(Y, w, axis=0))
-    np.testing.assert_allclose(weighted.predict(X), repeated.predict(X), rtol=1e-7, atol=1e-9)
+        repeated = QANNRegressor(**kwargs).fit(
+            np.repeat(X, w, axis=0), np.repeat(Y, w, axis=0)
+        )
+    np.testing.assert_allclose(
+        weighted.predict(X), repeated.predict(X), rtol=1e-7, atol=1e-9
+    )
 
 
 def test_negative_sample_weight_is_rejected(data):
     X, Y = data
     w = np.ones(len(X))
     w[3] = -1
-    with pytest.raises(ValueError, match="Negative values in data passed to `sample_weight`"):
+    with pytest.raises(
+        ValueError, match="Negative values in data passed to `sample_weight`"
+    ):
         QANNRegressor(max_iter=2).fit(X, Y, sample_weight=w)
 
 
@@ -288,15 +305,21 @@ def test_warm_start_with_a_new_shape_is_an_error(data):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         model.fit(X, Y)
-        with pytest.raises(ValueError, match=r"layer sizes changed from \(5, 20, 2\) to \(5, 20, 1\)"):
+        with pytest.raises(
+            ValueError, match=r"layer sizes changed from \(5, 20, 2\) to \(5, 20, 1\)"
+        ):
             model.fit(X, Y[:, 0])
 
 
 def test_early_stopping_keeps_the_best_validation_weights(data):
     X, Y = data
     model = QANNRegressor(
-        solver="adam", learning_rate_init=0.01, early_stopping=True, n_iter_no_change=5,
-        max_iter=300, random_state=0,
+        solver="adam",
+        learning_rate_init=0.01,
+        early_stopping=True,
+        n_iter_no_change=5,
+        max_iter=300,
+        random_state=0,
     )
     model.fit(X, Y)
     assert model.validation_scores_ is not None
@@ -308,7 +331,9 @@ def test_early_stopping_keeps_the_best_validation_weights(data):
 
 def test_early_stopping_needs_validation_samples():
     X, Y = np.arange(10.0).reshape(5, 2), np.arange(5.0)
-    with pytest.raises(ValueError, match=r"validation_fraction=0.1 leaves 1 validation"):
+    with pytest.raises(
+        ValueError, match=r"validation_fraction=0.1 leaves 1 validation"
+    ):
         QANNRegressor(early_stopping=True).fit(X, Y)
 
 
@@ -335,7 +360,9 @@ def test_max_iter_reached_warns(data):
 
 def diverging_problem():
     rng = np.random.default_rng(0)
-    X = rng.uniform(5, 20, size=(100, 20)) * 1e3  # the paper's unnormalised scale, worse
+    X = (
+        rng.uniform(5, 20, size=(100, 20)) * 1e3
+    )  # the paper's unnormalised scale, worse
     Y = rng.uniform(5, 20, size=(100, 2)) * 1e3
     return X, Y
 
@@ -346,7 +373,9 @@ def diverging_problem():
 def test_divergence_stops_warns_and_keeps_finite_weights(Regressor, solver):
     X, Y = diverging_problem()
     model = Regressor(solver=solver, learning_rate_init=0.5, max_iter=500)
-    with pytest.warns(ConvergenceWarning, match=r"diverged at epoch \d+ with learning_rate_init=0.5"):
+    with pytest.warns(
+        ConvergenceWarning, match=r"diverged at epoch \d+ with learning_rate_init=0.5"
+    ):
         model.fit(X, Y)
     assert model.diverged_ is True
     assert model.n_iter_ < 500
@@ -383,7 +412,10 @@ def test_predict_never_returns_nan_silently(data):
     model.coefs_[0] = np.full_like(model.coefs_[0], 1e308)  # overflow the hidden layer
     X_bad = np.abs(X[:3]) + 1.0  # positive rows: every hidden sum overflows
     X_bad[0] = 0.0
-    with pytest.raises(ValueError, match=r"non-finite predictions for 2 row\(s\) of X \(first rows: \[1, 2\]\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"non-finite predictions for 2 row\(s\) of X \(first rows: \[1, 2\]\)",
+    ):
         model.predict(X_bad)
 
 
@@ -395,11 +427,15 @@ def test_predict_never_returns_nan_silently(data):
 @pytest.mark.parametrize("Regressor", REGRESSORS)
 def test_pipeline_cross_val_score_and_grid_search(Regressor, data):
     X, Y = data
-    pipe = make_pipeline(StandardScaler(), Regressor(solver="lbfgs", max_iter=100, random_state=0))
+    pipe = make_pipeline(
+        StandardScaler(), Regressor(solver="lbfgs", max_iter=100, random_state=0)
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         scores = cross_val_score(pipe, X, Y, cv=KFold(3, shuffle=True, random_state=0))
-        grid = GridSearchCV(pipe, {f"{Regressor.__name__.lower()}__alpha": [0.0, 1e-2]}, cv=3)
+        grid = GridSearchCV(
+            pipe, {f"{Regressor.__name__.lower()}__alpha": [0.0, 1e-2]}, cv=3
+        )
         grid.fit(X, Y)
     assert scores.shape == (3,) and np.all(scores > 0.5)
     assert set(grid.best_params_) == {f"{Regressor.__name__.lower()}__alpha"}
@@ -412,9 +448,13 @@ def test_clone_pickle_and_joblib_round_trips(Regressor, data, tmp_path):
         warnings.simplefilter("ignore", ConvergenceWarning)
         model = Regressor(max_iter=5, random_state=0).fit(X, Y)
     expected = model.predict(X)
-    np.testing.assert_array_equal(pickle.loads(pickle.dumps(model)).predict(X), expected)
+    np.testing.assert_array_equal(
+        pickle.loads(pickle.dumps(model)).predict(X), expected
+    )
     joblib.dump(model, tmp_path / "model.joblib")
-    np.testing.assert_array_equal(joblib.load(tmp_path / "model.joblib").predict(X), expected)
+    np.testing.assert_array_equal(
+        joblib.load(tmp_path / "model.joblib").predict(X), expected
+    )
     fresh = clone(model)
     assert fresh.get_params() == model.get_params()
     assert not hasattr(fresh, "coefs_")
@@ -461,38 +501,54 @@ def test_feature_count_mismatch_at_predict(data):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         model = QANNRegressor(max_iter=2).fit(X, Y)
-    with pytest.raises(ValueError, match="X has 4 features, but QANNRegressor is expecting 5"):
+    with pytest.raises(
+        ValueError, match="X has 4 features, but QANNRegressor is expecting 5"
+    ):
         model.predict(X[:, :4])
 
 
 def test_unknown_activation_name(data):
     X, Y = data
-    with pytest.raises(ValueError, match=r"'hidden_activation' parameter of QANNRegressor must be"):
+    with pytest.raises(
+        ValueError, match=r"'hidden_activation' parameter of QANNRegressor must be"
+    ):
         QANNRegressor(hidden_activation="qswish").fit(X, Y)
 
 
 @pytest.mark.parametrize("lr", [0.0, -0.01])
 def test_non_positive_learning_rate(lr, data):
     X, Y = data
-    with pytest.raises(ValueError, match=r"'learning_rate_init' parameter of CANNRegressor must be a float in the range \(0.0, inf\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"'learning_rate_init' parameter of CANNRegressor must be a float in the range \(0.0, inf\)",
+    ):
         CANNRegressor(learning_rate_init=lr).fit(X, Y)
 
 
 def test_activation_pair_with_mismatched_shapes(data):
     X, Y = data
     pair = (np.tanh, lambda z: np.ones(z.shape[-1]))
-    with pytest.raises(ValueError, match=r"derivative of the custom activation given as output_activation must return an array of the input's shape"):
+    with pytest.raises(
+        ValueError,
+        match=r"derivative of the custom activation given as output_activation must return an array of the input's shape",
+    ):
         QANNRegressor(output_activation=pair).fit(X, Y)
 
 
 @pytest.mark.parametrize("sizes", [(), (3, 0), ((2, 2),)])
 def test_bad_hidden_layer_sizes(sizes, data):
     X, Y = data
-    with pytest.raises(ValueError, match="hidden_layer_sizes must be a positive integer"):
+    with pytest.raises(
+        ValueError, match="hidden_layer_sizes must be a positive integer"
+    ):
         QANNRegressor(hidden_layer_sizes=sizes).fit(X, Y)
 
 
 def test_batch_size_larger_than_data_is_clipped(data):
     X, Y = data
-    with pytest.warns(UserWarning, match=r"batch_size=1000 larger than the sample size 200"):
-        QANNRegressor(solver="sgd", batch_size=1000, max_iter=1, learning_rate_init=0.01).partial_fit(X, Y)
+    with pytest.warns(
+        UserWarning, match=r"batch_size=1000 larger than the sample size 200"
+    ):
+        QANNRegressor(
+            solver="sgd", batch_size=1000, max_iter=1, learning_rate_init=0.01
+        ).partial_fit(X, Y)
