@@ -1,11 +1,27 @@
-"""scikit-learn's estimator checks on every public estimator of the package."""
+"""scikit-learn's estimator checks on every public estimator of the package.
 
+Each expected failure carries its reason; the contracts those checks would
+test are tested on valid data in the estimator's own test module.
+"""
+
+import warnings
+
+import numpy as np
+from sklearn.base import is_regressor
+from sklearn.decomposition import PCA
+from sklearn.linear_model import LogisticRegression, Ridge
+from sklearn.pipeline import Pipeline
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from sklearn_qann import CANNRegressor, QANNRegressor
+from sklearn_qann import CANNRegressor, PSOSearchCV, QANNRegressor, Real
+from sklearn_qann.robot import CarLikeRobotSimulator, Line, Path
 
-# Small, fast configurations covering every solver. The learning rates are
-# larger than the paper's so that the checks' short fits learn something.
+# --------------------------------------------------------------------------- #
+# Networks: every solver, and a deep network with other activations. The
+# learning rates are larger than the paper's so that the checks' short fits
+# learn something. No expected failures.
+# --------------------------------------------------------------------------- #
+
 NETWORK_INSTANCES = [
     QANNRegressor(solver="gd", learning_rate_init=0.1, max_iter=300, random_state=0),
     QANNRegressor(solver="sgd", learning_rate_init=0.01, max_iter=100, random_state=0),
@@ -30,3 +46,113 @@ NETWORK_INSTANCES = [
 @parametrize_with_checks(NETWORK_INSTANCES)
 def test_sklearn_compatible_networks(estimator, check):
     check(estimator)
+
+
+# --------------------------------------------------------------------------- #
+# PSOSearchCV: tiny swarms around the estimators scikit-learn checks
+# GridSearchCV with, and exactly GridSearchCV's expected failures
+# (sklearn/utils/_test_common/instance_generator.py). The default scoring
+# (negative RMSE) is tested in tests/test_search.py: check_regressors_train
+# reads ``score`` as an R^2, so these instances score with "r2" / "accuracy".
+# --------------------------------------------------------------------------- #
+
+_TINY_SWARM = dict(
+    n_particles=3, n_iterations=2, cv=2, error_score="raise", random_state=0
+)
+SEARCH_INSTANCES = [
+    PSOSearchCV(Ridge(), {"alpha": Real(0.1, 1.0)}, scoring="r2", **_TINY_SWARM),
+    PSOSearchCV(
+        LogisticRegression(), {"C": Real(0.1, 1.0)}, scoring="accuracy", **_TINY_SWARM
+    ),
+    PSOSearchCV(
+        Pipeline([("pca", PCA()), ("ridge", Ridge())]),
+        {"ridge__alpha": Real(0.1, 1.0, prior="log-uniform")},
+        scoring="r2",
+        **_TINY_SWARM,
+    ),
+]
+
+
+def search_expected_failures(search):
+    failures = {"check_requires_y_none": "Doesn't fail gracefully"}
+    if is_regressor(search.estimator):  # GridSearchCV's own, for regressors only
+        failures["check_supervised_y_2d"] = "DataConversionWarning not caught"
+    return failures
+
+
+@parametrize_with_checks(
+    SEARCH_INSTANCES, expected_failed_checks=search_expected_failures
+)
+def test_sklearn_compatible_search(estimator, check):
+    with warnings.catch_warnings():
+        # The checks' tiny folds make some scores non-finite; that is expected.
+        warnings.filterwarnings("ignore", message="One or more of the test scores")
+        check(estimator)
+
+
+# --------------------------------------------------------------------------- #
+# CarLikeRobotSimulator: its input is exactly two strictly positive columns,
+# (mass, inertia); most transformer checks feed other shapes or zeros.
+# --------------------------------------------------------------------------- #
+
+_TWO = (
+    "the simulator accepts exactly 2 columns (mass, inertia); the check feeds "
+    "another number of features"
+)
+_ZERO = (
+    "positive_only makes the check shift its data to X - X.min(), so one mass "
+    "or inertia is exactly 0, which is physically invalid and rejected"
+)
+SIMULATOR_EXPECTED_FAILURES = {
+    "check_fit_score_takes_y": _TWO,
+    "check_dont_overwrite_parameters": _TWO,
+    "check_n_features_in_after_fitting": _TWO,
+    "check_estimators_dtypes": _TWO,
+    "check_dtype_object": _TWO,
+    "check_pipeline_consistency": _TWO,
+    "check_estimators_nan_inf": _TWO + " (NaN/inf rejection is tested in tests/robot)",
+    "check_estimators_pickle": _TWO + " (pickling is tested in tests/robot)",
+    "check_f_contiguous_array_estimator": _TWO,
+    "check_transformer_data_not_an_array": _TWO,
+    "check_transformer_general": _TWO,
+    "check_transformer_preserve_dtypes": _TWO,
+    "check_transformers_unfitted_stateless": _TWO,
+    "check_methods_sample_order_invariance": _TWO + " (tested in tests/robot)",
+    "check_methods_subset_invariance": _TWO + " (tested in tests/robot)",
+    "check_fit2d_1sample": _TWO + "; with 10 columns the column error comes first",
+    "check_dict_unchanged": _TWO,
+    "check_fit2d_predict1d": _TWO,
+    "check_array_api_input": _TWO,
+    "check_estimators_overwrite_params": _ZERO,
+    "check_estimators_fit_returns_self": _ZERO,
+    "check_readonly_memmap_input": _ZERO,
+    "check_fit_idempotent": _ZERO + " (idempotence is tested in tests/robot)",
+    "check_fit_check_is_fitted": _ZERO,
+    "check_n_features_in": _ZERO,
+}
+
+
+@parametrize_with_checks(
+    [CarLikeRobotSimulator(path=Path([Line(1.0)]), dt=0.05, n_checkpoints=4)],
+    expected_failed_checks=lambda estimator: SIMULATOR_EXPECTED_FAILURES,
+)
+def test_sklearn_compatible_simulator(estimator, check):
+    check(estimator)
+
+
+def test_every_public_estimator_is_checked():
+    import sklearn_qann
+    from sklearn_qann import robot
+
+    checked = {type(e).__name__ for e in NETWORK_INSTANCES + SEARCH_INSTANCES} | {
+        "CarLikeRobotSimulator"
+    }
+    public = {
+        name
+        for module in (sklearn_qann, robot)
+        for name in module.__all__
+        if isinstance(getattr(module, name), type)
+        and hasattr(getattr(module, name), "get_params")
+    }
+    assert public == checked
+    assert np.all([hasattr(e, "fit") for e in NETWORK_INSTANCES])
