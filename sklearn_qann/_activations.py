@@ -26,6 +26,7 @@ what the training loop calls).
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -56,6 +57,37 @@ def _on_float_arrays(func):
     return wrapper
 
 
+# Taylor coefficients of sin(x) up to x^15: on [0, pi/4] the truncation error
+# is below (pi/4)^17 / 17! = 4.6e-17, so in float64 the polynomial is as exact
+# as np.sin (max. difference 1 ulp) and about twice as fast, since NumPy's
+# float64 sine is not vectorised. Float32 keeps np.sin, which is.
+_SIN_COEFS = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(8))
+
+
+def _sin_quarter(x):
+    """``sin(x)`` for ``0 <= x <= pi/4``, overwriting ``x``."""
+    if x.dtype != np.float64:
+        return np.sin(x, out=x)
+    x2 = x * x
+    acc = x2 * _SIN_COEFS[-1]
+    for c in _SIN_COEFS[-2:0:-1]:
+        acc += c
+        acc *= x2
+    acc += _SIN_COEFS[0]
+    x *= acc
+    return x
+
+
+def _select(mask, big, small):
+    """``np.where(mask, big, small)`` by arithmetic, several times faster on
+    random masks. Exact where ``mask`` is False; where it is True, within one
+    ulp of ``big``, which must be the larger in magnitude of the two."""
+    out = big - small
+    out *= mask
+    out += small
+    return out
+
+
 def _half_angle_terms(z):
     """Shared pieces of the qubit angle ``theta = pi/2 sigmoid(z)``.
 
@@ -73,8 +105,7 @@ def _half_angle_terms(z):
     r = er + 1.0
     np.reciprocal(r, out=r)  # sigmoid(|z|)
     er *= r  # sigmoid(-|z|) = min(sigmoid(z), 1 - sigmoid(z))
-    small = er * HALF_PI
-    np.sin(small, out=small)
+    small = _sin_quarter(er * HALF_PI)  # the argument lies in (0, pi/4]
     p_small = small * small
     return pos, r, er, small, p_small
 
@@ -83,7 +114,7 @@ def _qubit_probs(z):
     """Return ``(P1, P0)``, each with full relative precision where it is tiny."""
     pos, _, _, _, p_small = _half_angle_terms(z)
     p_big = 1 - p_small
-    return np.where(pos, p_big, p_small), np.where(pos, p_small, p_big)
+    return _select(pos, p_big, p_small), _select(~pos, p_big, p_small)
 
 
 def _qubit_slope(z):
@@ -105,7 +136,7 @@ def _qubit_slope(z):
 def _qubit_terms(z):
     """Return ``(P1, P0, dP1/dz)``."""
     pos, p_small, p_big, dp1 = _qubit_slope(z)
-    return np.where(pos, p_big, p_small), np.where(pos, p_small, p_big), dp1
+    return _select(pos, p_big, p_small), _select(~pos, p_big, p_small), dp1
 
 
 # --------------------------------------------------------------------------- #
@@ -254,12 +285,12 @@ def _tanh_vd(z):
 
 def _qsigmoid_vd(z):
     pos, p_small, p_big, dp1 = _qubit_slope(z)
-    return np.where(pos, p_big, p_small), dp1
+    return _select(pos, p_big, p_small), dp1
 
 
 def _qrelu_vd(z):
     pos, p_small, p_big, dp1 = _qubit_slope(z)
-    p1 = np.where(pos, p_big, p_small)
+    p1 = _select(pos, p_big, p_small)
     dp1 *= z
     dp1 += p1  # P1 + z dP1/dz
     p1 *= z

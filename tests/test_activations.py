@@ -226,3 +226,32 @@ def test_get_activation_failing_callable():
         ValueError, match=r"derivative of the custom activation .* failed.*boom"
     ):
         get_activation((np.tanh, broken))
+
+
+# --------------------------------------------------------------------------- #
+# The fast kernels behind the quantum activations
+# --------------------------------------------------------------------------- #
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_polynomial_sine_matches_numpy_on_its_range(dtype):
+    from sklearn_qann._activations import _sin_quarter
+
+    x = np.linspace(0, np.pi / 4, 200001).astype(dtype)
+    expected = np.sin(x)
+    got = _sin_quarter(x.copy())
+    assert got.dtype == dtype
+    eps = np.finfo(dtype).eps
+    np.testing.assert_allclose(got, expected, rtol=2 * eps, atol=eps * 1e-300)
+
+
+def test_select_matches_where_and_is_exact_for_the_small_branch():
+    from sklearn_qann._activations import _select
+
+    rng = np.random.default_rng(0)
+    mask = rng.random(1000) < 0.5
+    small = rng.random(1000) * np.geomspace(1e-300, 0.5, 1000)
+    big = 1 - small
+    got = _select(mask, big, small)
+    np.testing.assert_array_equal(got[~mask], small[~mask])
+    np.testing.assert_allclose(got[mask], big[mask], rtol=2.3e-16)
