@@ -150,14 +150,17 @@ def loss_and_gradients(
     n_outputs = outputs[-1].shape[-1]
     w_sum = _weight_sum(sample_weight, n_samples)
     alpha = np.asarray(alpha)
+    penalised = bool(alpha.ndim or alpha != 0)  # skip the L2 terms when unused
 
     residual = outputs[-1] - Y
     sq = residual * residual
     if sample_weight is not None:
         sq *= sample_weight[:, None]
     mse = sq.sum(axis=-2) / w_sum  # (..., n_outputs)
-    penalty = sum((W * W).sum(axis=(-2, -1)) for W in coefs)
-    loss = 0.5 * mse.mean(axis=-1) + 0.5 * alpha * penalty / w_sum
+    loss = 0.5 * mse.mean(axis=-1)
+    if penalised:
+        penalty = sum((W * W).sum(axis=(-2, -1)) for W in coefs)
+        loss = loss + 0.5 * alpha * penalty / w_sum
 
     # dL/dyhat, then back through each layer's activation derivative.
     delta = residual * (1.0 / (w_sum * n_outputs))
@@ -171,7 +174,7 @@ def loss_and_gradients(
         if d is not None:
             delta = delta * d
         grad = np.swapaxes(outputs[layer], -1, -2) @ delta
-        if alpha.ndim or alpha != 0:
+        if penalised:
             grad += (alpha[..., None, None] / w_sum) * coefs[layer]
         coef_grads[layer] = grad
         intercept_grads[layer] = delta.sum(axis=-2)

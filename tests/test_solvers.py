@@ -18,6 +18,24 @@ from sklearn_qann._solvers import (
 )
 
 
+def train(network, params, X, Y, config, history=None):
+    """Run the first-order loop of ``config.solver`` on fresh state."""
+    history = TrainHistory() if history is None else history
+    optimizer = make_optimizer(config.solver, params[0] + params[1], config)
+    converged = run_first_order(
+        network,
+        params,
+        optimizer,
+        X,
+        Y,
+        None,
+        config,
+        history,
+        np.random.RandomState(0),
+    )
+    return converged, history, optimizer
+
+
 @pytest.fixture
 def problem():
     network = Network((3, 5, 2), (get_activation("qrelu"), get_activation("qlinear")))
