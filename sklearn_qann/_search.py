@@ -7,6 +7,8 @@ import os
 import sys
 
 import numpy as np
+from sklearn.base import is_classifier
+from sklearn.model_selection import check_cv
 from sklearn.model_selection._search import BaseSearchCV
 from sklearn.utils._param_validation import Interval, StrOptions
 from tqdm.auto import tqdm
@@ -314,17 +316,37 @@ class PSOSearchCV(BaseSearchCV):
         state.pop("_pso_run", None)
         return state
 
-    # BaseSearchCV.fit calls this hook with the data before any evaluation:
-    # the one place a subclass sees X, y, needed for the checkpoint's fingerprint.
-    def _check_input_parameters(self, X, y, split_params):
-        run = {"restored": None, "all": None}
-        if self.checkpoint_path is not None:
-            run["data"] = {
-                "X": X,
-                "y": y,
-                "split_params": split_params,
-            }
-        self._pso_run = run
+    def fit(self, X, y=None, **params):
+        """Run the swarm search with all sets of parameters it visits.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Training data.
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs), \
+                default=None
+            Target, or None for unsupervised estimators.
+        **params : dict
+            Passed on as by :meth:`GridSearchCV.fit
+            <sklearn.model_selection.GridSearchCV.fit>` (to the estimator's
+            ``fit``, the scorer and the CV splitter, e.g. ``groups``).
+
+        Returns
+        -------
+        self : PSOSearchCV
+        """
+        # _run_search sees neither the data, which the checkpoint's fingerprint
+        # hashes, nor y, from which scikit-learn < 1.8 builds the CV splitter
+        # inside fit only: keep them for this fit.
+        self._pso_run = {
+            "restored": None,
+            "all": None,
+            "data": {"X": X, "y": y, "params": params},
+        }
+        try:
+            return super().fit(X, y, **params)
+        finally:
+            self.__dict__.pop("_pso_run", None)
 
     def _format_results(self, candidate_params, n_splits, out, more_results=None):
         # Called by evaluate_candidates with all results of this fit; prepend
@@ -363,9 +385,8 @@ class PSOSearchCV(BaseSearchCV):
             for k, v in self.get_params(deep=False).items()
             if k not in _NOT_FINGERPRINTED
         }
-        data = dict(self._pso_run["data"])
-        data["n_splits"] = self.n_splits_
-        return _checkpoint.fingerprint(params, data)
+        # ``cv`` is among the params, so the folds are fingerprinted with it.
+        return _checkpoint.fingerprint(params, self._pso_run["data"])
 
     def _save_checkpoint(self):
         run = self._pso_run
@@ -382,8 +403,6 @@ class PSOSearchCV(BaseSearchCV):
 
     def _run_search(self, evaluate_candidates, callback_ctx=None):
         """Fly the swarm: one ``evaluate_candidates`` call per step."""
-        if not hasattr(self, "_pso_run"):  # a scikit-learn that skipped the hook
-            self._pso_run = {"restored": None, "all": None, "data": {}}
         try:
             self._start()
             self._fly(evaluate_candidates, callback_ctx)
@@ -426,10 +445,10 @@ class PSOSearchCV(BaseSearchCV):
                 boundary=self.boundary,
                 random_state=self.random_state,
             )
-            run["frozen"] = _FrozenSplits(self._checked_cv_orig)
+            run["frozen"] = _FrozenSplits(self._cv_splitter())
         else:
             run["swarm"] = Swarm.from_state(state["swarm"])
-            run["frozen"] = _FrozenSplits(self._checked_cv_orig, state["splits"])
+            run["frozen"] = _FrozenSplits(self._cv_splitter(), state["splits"])
             run["restored"] = state["results"]
             if run["swarm"].n_steps > self.n_iterations:
                 raise ValueError(
@@ -438,6 +457,15 @@ class PSOSearchCV(BaseSearchCV):
                     f"{self.n_iterations}."
                 )
         self.resumed_from_ = run["swarm"].n_steps
+
+    def _cv_splitter(self):
+        """The CV splitter BaseSearchCV.fit built (scikit-learn >= 1.8 keeps it
+        as ``_checked_cv_orig``), else the same one rebuilt from y."""
+        cv = getattr(self, "_checked_cv_orig", None)
+        if cv is None:
+            y = self._pso_run["data"]["y"]
+            cv = check_cv(self.cv, y, classifier=is_classifier(self.estimator))
+        return cv
 
     def _finished(self):
         swarm = self._pso_run["swarm"]
@@ -486,7 +514,8 @@ class PSOSearchCV(BaseSearchCV):
             restored = run["restored"]
             run["restored"] = {
                 "params": restored["params"][:-n],
-                "out": restored["out"][: -n * self.n_splits_],  # one per fold
+                # one result per particle and fold
+                "out": restored["out"][: -n * len(run["frozen"].splits)],
                 "more": {k: v[:-n] for k, v in restored["more"].items()},
             }
             self._evaluate(
