@@ -7,6 +7,7 @@ test are tested on valid data in the estimator's own test module.
 import warnings
 
 import numpy as np
+import pytest
 from sklearn.base import is_regressor
 from sklearn.decomposition import PCA
 from sklearn.linear_model import LogisticRegression, Ridge
@@ -43,6 +44,8 @@ NETWORK_INSTANCES = [
 ]
 
 
+# The checks' short fits on unscaled data stop at max_iter or diverge, by design.
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 @parametrize_with_checks(NETWORK_INSTANCES)
 def test_sklearn_compatible_networks(estimator, check):
     check(estimator)
