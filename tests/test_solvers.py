@@ -146,19 +146,7 @@ def test_stopping_rule_counts_epochs_without_improvement(problem):
         tol=1e-3,
         n_iter_no_change=4,
     )
-    history = TrainHistory()
-    optimizer = make_optimizer("gd", params[0] + params[1], config)
-    converged = run_first_order(
-        network,
-        params,
-        optimizer,
-        X,
-        Y,
-        None,
-        config,
-        history,
-        np.random.RandomState(0),
-    )
+    converged, history, _ = train(network, params, X, Y, config)
     # The first epoch sets the best loss; then 5 epochs without a 1e-3 gain.
     assert converged and history.n_iter == 6
 
