@@ -51,19 +51,8 @@ def test_gradient_descent_step_is_minus_lr_times_gradient(problem):
     before = [p.copy() for p in params[0] + params[1]]
     _, cg, ig, _ = loss_and_gradients(network, *params, X, Y)
     config = TrainConfig(solver="gd", learning_rate_init=0.1, max_iter=1, tol=0.0)
-    optimizer = make_optimizer("gd", params[0] + params[1], config)
+    _, _, optimizer = train(network, params, X, Y, config)
     assert isinstance(optimizer, GradientDescent)
-    run_first_order(
-        network,
-        params,
-        optimizer,
-        X,
-        Y,
-        None,
-        config,
-        TrainHistory(),
-        np.random.RandomState(0),
-    )
     for b, g, a in zip(before, cg + ig, params[0] + params[1]):
         np.testing.assert_allclose(a, b - 0.1 * g, rtol=1e-14)
 
@@ -73,18 +62,7 @@ def test_first_order_updates_are_out_of_place(problem):
     originals = params[0] + params[1]
     snapshot = [p.copy() for p in originals]
     config = TrainConfig(solver="gd", learning_rate_init=0.1, max_iter=3, tol=0.0)
-    optimizer = make_optimizer("gd", originals, config)
-    run_first_order(
-        network,
-        params,
-        optimizer,
-        X,
-        Y,
-        None,
-        config,
-        TrainHistory(),
-        np.random.RandomState(0),
-    )
+    train(network, params, X, Y, config)
     # The arrays passed in are untouched: rolling back costs no copy.
     for a, b in zip(originals, snapshot):
         np.testing.assert_array_equal(a, b)
@@ -115,20 +93,8 @@ def test_unknown_first_order_solver():
 def test_blow_up_is_divergence_and_rolls_back(problem):
     network, X, Y, params = problem
     config = TrainConfig(solver="gd", learning_rate_init=50.0, max_iter=200, tol=0.0)
-    history = TrainHistory()
-    optimizer = make_optimizer("gd", params[0] + params[1], config)
     with np.errstate(all="ignore"):
-        run_first_order(
-            network,
-            params,
-            optimizer,
-            X,
-            Y,
-            None,
-            config,
-            history,
-            np.random.RandomState(0),
-        )
+        _, history, _ = train(network, params, X, Y, config)
     assert history.diverged_epoch is not None
     assert len(history.loss_curve) == history.diverged_epoch - 1
     # The kept weights are those whose loss was the last one recorded.
