@@ -28,12 +28,15 @@ def test_readme_starts_with_the_two_commands():
 def test_readme_python_blocks_run(capsys):
     blocks = python_blocks((ROOT / "README.md").read_text())
     assert blocks
+    namespace = {}  # one namespace: the blocks build on each other, like a notebook
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         for block in blocks:
-            namespace = {}
             exec(compile(block, "README.md", "exec"), namespace)
     assert (namespace["scores"] > 0.99).all()
+    search = namespace["search"]
+    assert search.convergence_curve_.shape == (4,)
+    assert 1e-4 <= search.best_params_["qannregressor__learning_rate_init"] <= 1e-1
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
