@@ -98,6 +98,7 @@ def bench_ridge():
         n_particles=10,
         n_iterations=15,
         cv=cv,
+        scoring=scoring,
         random_state=0,
     ).fit(X, y)
     t_pso = time.perf_counter() - t0

@@ -41,7 +41,7 @@ def build_models(epochs, seed):
         models[(name, "standardised")] = TransformedTargetRegressor(
             regressor=make_pipeline(
                 StandardScaler(),
-                Net(solver="lbfgs", max_iter=epochs, tol=1e-10, random_state=seed),
+                Net(solver="lbfgs", max_iter=epochs, random_state=seed),
             ),
             transformer=StandardScaler(),
         )
@@ -86,6 +86,7 @@ def run_study(n_train=1000, n_val=100, epochs=5000, noise_std=0.0, seed=0, out=p
                 protocol=protocol,
                 seconds=time.perf_counter() - t0,
                 diverged=bool(net.diverged_),
+                collapsed=[bool(c) for c in net.collapsed_outputs_],
                 warned=any("diverged" in str(w.message) for w in caught),
                 train=_rmse(Y_tr, model.predict(X_tr)),
                 validation=_rmse(Y_val, model.predict(X_val)),
@@ -106,6 +107,9 @@ def run_study(n_train=1000, n_val=100, epochs=5000, noise_std=0.0, seed=0, out=p
     for r in rows:
         values = " ".join(f"{v:>17.6g}" for v in (*r["train"], *r["validation"]))
         flag = "  (diverged)" if r["diverged"] else ""
+        if any(r.get("collapsed", ())):
+            which = [n for n, c in zip(names, r["collapsed"]) if c]
+            flag += f"  (collapsed: {', '.join(which)})"
         out(f"{r['model']:<6} {r['protocol']:<13} {values} {r['seconds']:>7.2f}{flag}")
     out("")
     out(

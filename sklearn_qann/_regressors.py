@@ -23,6 +23,7 @@ from ._network import Network, init_params, predict
 from ._solvers import (
     TrainConfig,
     TrainHistory,
+    diagnose_collapse,
     make_optimizer,
     run_first_order,
     run_lbfgs,
@@ -166,6 +167,12 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         -------
         self : object
         """
+        if self.early_stopping:
+            raise ValueError(
+                "partial_fit does not support early_stopping=True: each call "
+                "trains one epoch on the data it is given, so there is no fixed "
+                "validation split to stop on. Set early_stopping=False."
+            )
         return self._fit(X, y, sample_weight, incremental=True)
 
     def _network_for(self, n_features, n_outputs):
@@ -252,8 +259,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         config = self._config(n_samples)
         history = self._history
 
+        iter_before = history.n_iter
         validation = None
-        early_stopping = self.early_stopping and not incremental
+        early_stopping = self.early_stopping and self.solver != "lbfgs"
         if early_stopping:
             X, Y, sample_weight, validation = self._validation_split(
                 X, Y, sample_weight, rng
@@ -294,6 +302,12 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         ):
             coefs[:], intercepts[:] = history.best_params
         self._store(coefs, intercepts, history, early_stopping)
+        self.n_iter_ = history.n_iter - iter_before  # this call's, as MLPRegressor
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            Y_fit = predict(network, coefs, intercepts, X)
+        self._collapse = diagnose_collapse(Y, Y_fit, sample_weight)
+        self.collapsed_outputs_ = self._collapse.outputs
+        self.collapsed_ = bool(self.collapsed_outputs_.any())
         self._warn(converged, incremental)
         return self
 
@@ -349,13 +363,48 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
                 "Standardise X and y or lower learning_rate_init.",
                 ConvergenceWarning,
             )
-        elif not converged and not incremental:
+        elif self.collapsed_ and not incremental:
+            warnings.warn(self._collapse_message(converged), ConvergenceWarning)
+        if not converged and not incremental and not self.diverged_:
             warnings.warn(
                 f"{type(self).__name__} with solver={self.solver!r}: maximum "
                 f"iterations ({self.max_iter}) reached and the optimisation has not "
                 "converged yet.",
                 ConvergenceWarning,
             )
+
+    def _collapse_message(self, converged):
+        c = self._collapse
+        causes = []
+        for k in np.flatnonzero(c.outputs):
+            if c.constant[k]:
+                causes.append(
+                    f"output {k} predicts a constant (spread {c.prediction_spread[k]:.3g}"
+                    f" against a target spread of {c.target_spread[k]:.3g})"
+                )
+            else:
+                causes.append(
+                    f"output {k} has a training RMSE of {c.rmse[k]:.4g}, no better "
+                    f"than predicting its training mean ({c.mean_rmse[k]:.4g})"
+                )
+        if self.solver == "lbfgs":
+            setting = "solver='lbfgs'"
+            remedy = "Standardise X and y or try another random_state."
+        else:
+            setting = (
+                f"solver={self.solver!r}, learning_rate_init={self.learning_rate_init}"
+            )
+            remedy = (
+                "Standardise X and y (StandardScaler, TransformedTargetRegressor) "
+                "or lower learning_rate_init."
+            )
+        if not converged:
+            remedy += f" It also stopped at max_iter={self.max_iter}: train longer."
+        return (
+            f"{type(self).__name__} collapsed with {setting}: "
+            + "; ".join(causes)
+            + f". The fit learned nothing there (collapsed_=True). {remedy}"
+        )
 
     # ------------------------------------------------------------------ #
     # Prediction
@@ -437,7 +486,11 @@ _PARAMS_DOC = """
         Training stops when the loss (or the validation score with
         ``early_stopping``) has not improved by ``tol`` for
         ``n_iter_no_change`` consecutive epochs. ``tol=0`` trains the full
-        ``max_iter`` epochs unless the loss goes up.
+        ``max_iter`` epochs unless the loss goes up. With 'lbfgs' the test is
+        relative: training stops when the loss has fallen by less than the
+        fraction ``tol`` of itself over the last ``n_iter_no_change``
+        iterations (MLPRegressor passes ``tol`` to L-BFGS-B as an absolute
+        gradient tolerance, which stops fits on standardised targets early).
     verbose : bool, default=False
         Print the loss of every epoch.
     warm_start : bool, default=False
@@ -448,7 +501,9 @@ _PARAMS_DOC = """
         Use Nesterov's momentum with 'sgd'.
     early_stopping : bool, default=False
         Hold out ``validation_fraction`` of the training data, stop when its
-        R^2 stops improving and keep the best weights.
+        R^2 stops improving and keep the best weights. Only for 'gd', 'sgd'
+        and 'adam'; 'lbfgs' ignores it and trains on all the data, as in
+        MLPRegressor. ``partial_fit`` refuses it.
     validation_fraction : float, default=0.1
         Share of the training data held out for early stopping.
     beta_1, beta_2 : float, default=0.9, 0.999
@@ -471,8 +526,11 @@ _PARAMS_DOC = """
     best_loss_ : float or None
         Lowest training loss (None with early stopping).
     loss_curve_ : list of float
-        Loss (half the weighted MSE plus the penalty) at each epoch.
-    rmse_curve_ : ndarray of shape (n_iter_, n_outputs_)
+        Loss (half the weighted MSE averaged over the outputs, plus the
+        penalty) at each epoch since the weights were initialised: with
+        ``warm_start`` or ``partial_fit`` it grows over the calls, as
+        MLPRegressor's, and is longer than ``n_iter_``.
+    rmse_curve_ : ndarray of shape (len(loss_curve_), n_outputs_)
         Training RMSE of each output at each epoch, in the units of ``y``:
         the paper's per-target cost curves.
     validation_scores_ : list of float or None
@@ -480,9 +538,12 @@ _PARAMS_DOC = """
     best_validation_score_ : float or None
         Best validation R^2 with early stopping, else None.
     n_iter_ : int
-        Epochs run.
+        Epochs (L-BFGS iterations) run by the last call to ``fit``, 1 after
+        ``partial_fit``, as in MLPRegressor.
     t_ : int
-        Training samples seen.
+        Training samples seen since the weights were initialised, over all
+        ``fit`` (with ``warm_start``) and ``partial_fit`` calls; with 'lbfgs',
+        ``n_samples`` per iteration (MLPRegressor leaves it at 0 there).
     n_layers_ : int
         Number of layers, input and output included.
     n_outputs_ : int
@@ -495,6 +556,15 @@ _PARAMS_DOC = """
         rate); the weights are then the last ones with a finite loss.
     diverged_epoch_ : int or None
         The epoch at which it did.
+    collapsed_ : bool
+        True when, for some output, the final training predictions are
+        constant (their spread below 1e-3 of the target's) or no better than
+        predicting the training mean (training R^2 at most 1e-3): the
+        network learned nothing for that output, typically after too large a
+        learning rate on unscaled data killed its hidden units. ``fit`` then
+        warns with a ConvergenceWarning naming the cause and the remedy.
+    collapsed_outputs_ : ndarray of bool of shape (n_outputs_,)
+        Which outputs collapsed.
     n_features_in_ : int
         Number of features seen during fit.
     feature_names_in_ : ndarray of shape (n_features_in_,)

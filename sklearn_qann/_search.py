@@ -13,7 +13,7 @@ from sklearn.model_selection._search import BaseSearchCV
 from sklearn.utils._param_validation import Interval, StrOptions
 from tqdm.auto import tqdm
 
-from . import _checkpoint
+from . import _checkpoint, _fit_health
 from ._param_space import Categorical, Integer, ParamSpace, Real
 from .pso import PSO_DEFAULTS, Swarm
 
@@ -123,10 +123,13 @@ class PSOSearchCV(BaseSearchCV):
         over the last ``patience`` steps. None runs all ``n_iterations``.
     tol : float, default=0.0
         Absolute improvement in score that counts for ``patience``.
-    scoring : str, callable, list, tuple, dict or None, \
-            default="neg_root_mean_squared_error"
-        As in GridSearchCV. With multi-metric scoring, ``refit`` must name
-        the metric that guides the swarm. None uses ``estimator.score``.
+    scoring : str, callable, list, tuple, dict or None, default=None
+        As in GridSearchCV: None uses ``estimator.score`` (R^2 for a
+        regressor, accuracy for a classifier), so ``best_score_`` means what
+        it means in GridSearchCV. The paper's fitness, the RMSE, is
+        ``"neg_root_mean_squared_error"`` (the default of
+        :func:`paper_learning_rate_search`). With multi-metric scoring,
+        ``refit`` must name the metric that guides the swarm.
     n_jobs : int or None, default=None
         Parallel fits (joblib); works with any joblib backend, e.g.
         ``joblib.parallel_config(backend="dask")``.
@@ -159,7 +162,11 @@ class PSOSearchCV(BaseSearchCV):
     ----------
     cv_results_ : dict of numpy (masked) ndarrays
         One row per evaluated particle, as in GridSearchCV, plus the columns
-        "iteration" (swarm step, from 0) and "particle".
+        "iteration" (swarm step, from 0), "particle", and the health flags
+        "diverged" and "collapsed": True when the fit on any fold reported
+        ``diverged_`` / ``collapsed_`` (a fitted boolean attribute of the
+        estimator or of one inside it, as the package's networks set). The
+        flagged candidates keep their honest scores.
     best_estimator_ : estimator
         The best setting refit on the whole data (when ``refit``).
     best_score_ : float
@@ -265,7 +272,7 @@ class PSOSearchCV(BaseSearchCV):
         boundary=PSO_DEFAULTS["boundary"],
         patience=None,
         tol=0.0,
-        scoring="neg_root_mean_squared_error",
+        scoring=None,
         n_jobs=None,
         refit=True,
         cv=None,
@@ -344,13 +351,24 @@ class PSOSearchCV(BaseSearchCV):
             "data": {"X": X, "y": y, "params": params},
         }
         try:
-            return super().fit(X, y, **params)
+            super().fit(X, y, **params)
         finally:
             self.__dict__.pop("_pso_run", None)
+            if "scorer_" in self.__dict__:
+                self.scorer_ = _fit_health.unwrap(self.scorer_)
+        return self
+
+    def _get_scorers(self):
+        scorers, refit_metric = super()._get_scorers()
+        if getattr(self, "_pso_run", None) is not None:
+            # While fitting, scores come back with each fit's health flags.
+            scorers = _fit_health.record_health(scorers)
+        return scorers, refit_metric
 
     def _format_results(self, candidate_params, n_splits, out, more_results=None):
         # Called by evaluate_candidates with all results of this fit; prepend
         # those restored from a checkpoint so ranks and best_* cover them all.
+        out = _fit_health.move_health_out(list(out))
         run = getattr(self, "_pso_run", None)
         if run is not None:
             restored = run["restored"] or {"params": [], "out": [], "more": {}}
@@ -363,6 +381,10 @@ class PSOSearchCV(BaseSearchCV):
                 for k in keys
             }
             run["all"] = {"params": candidate_params, "out": out, "more": more_results}
+        more_results = {
+            **(more_results or {}),
+            **_fit_health.health_columns(out, n_splits),
+        }
         return super()._format_results(candidate_params, n_splits, out, more_results)
 
     def _guide_key(self, results=None):

@@ -15,6 +15,7 @@ gave a finite loss, at no copying cost.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,6 +28,58 @@ from ._network import all_finite, loss_and_gradients, pack, predict, unpack
 #: with too large a step grows the loss geometrically, and healthy training
 #: never climbs six orders of magnitude above where it started.
 DIVERGENCE_FACTOR = 1e6
+
+#: A fit has collapsed when, for some output, the spread (weighted standard
+#: deviation) of its training predictions is below this fraction of the
+#: target's spread: the predictions are constant ...
+COLLAPSE_SPREAD = 1e-3
+#: ... or when its training R^2 is at most this: the network does no better
+#: than predicting the training mean of that output.
+COLLAPSE_R2 = 1e-3
+
+
+@dataclass(frozen=True)
+class Collapse:
+    """Per-output diagnosis of a collapsed fit (see :func:`diagnose_collapse`)."""
+
+    constant: np.ndarray  # bool, predictions constant
+    no_better_than_mean: np.ndarray  # bool, training R^2 <= COLLAPSE_R2
+    prediction_spread: np.ndarray
+    target_spread: np.ndarray
+    rmse: np.ndarray
+    mean_rmse: np.ndarray  # RMSE of predicting the training mean
+
+    @property
+    def outputs(self):
+        """Bool per output: collapsed either way."""
+        return self.constant | self.no_better_than_mean
+
+
+def diagnose_collapse(Y, Y_pred, sample_weight=None):
+    """Whether each output's training fit collapsed.
+
+    Outputs whose training target is constant are never flagged: there is
+    nothing to learn there.
+    """
+    w = np.ones(len(Y)) if sample_weight is None else np.asarray(sample_weight)
+    w = w / w.sum()
+    Y, Y_pred = np.asarray(Y, dtype=float), np.asarray(Y_pred, dtype=float)
+    y_mean = w @ Y
+    target_sd = np.sqrt(w @ (Y - y_mean) ** 2)
+    pred_sd = np.sqrt(w @ (Y_pred - w @ Y_pred) ** 2)
+    rmse = np.sqrt(w @ (Y - Y_pred) ** 2)
+    learnable = target_sd > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r2 = 1 - (rmse / np.where(learnable, target_sd, 1.0)) ** 2
+    return Collapse(
+        constant=learnable & (pred_sd <= COLLAPSE_SPREAD * target_sd),
+        no_better_than_mean=learnable & (r2 <= COLLAPSE_R2),
+        prediction_spread=pred_sd,
+        target_spread=target_sd,
+        rmse=rmse,
+        mean_rmse=target_sd,
+    )
+
 
 # --------------------------------------------------------------------------- #
 # First-order optimisers: ``updates(grads) -> deltas`` with internal state
@@ -76,7 +129,9 @@ class Adam:
         self.t += 1
         self.ms = [b1 * m + (1 - b1) * g for m, g in zip(self.ms, grads)]
         self.vs = [b2 * v + (1 - b2) * (g * g) for v, g in zip(self.vs, grads)]
-        step = self.learning_rate * np.sqrt(1 - b2**self.t) / (1 - b1**self.t)
+        # A Python float, not a NumPy float64 scalar, so that float32
+        # parameters stay float32 (NumPy 2 promotes by the scalar's type).
+        step = self.learning_rate * math.sqrt(1 - b2**self.t) / (1 - b1**self.t)
         return [
             -step * m / (np.sqrt(v) + self.epsilon) for m, v in zip(self.ms, self.vs)
         ]
@@ -310,14 +365,53 @@ def run_first_order(
 # --------------------------------------------------------------------------- #
 
 
+#: Corrections L-BFGS-B keeps (SciPy's ``maxcor``; its default is 10). The
+#: Q-Linear output makes the QANN's loss badly conditioned, and a longer
+#: memory costs little next to one loss evaluation.
+LBFGS_MEMORY = 30
+#: L-BFGS-B's own ``ftol`` test stops when one iteration lowers the loss by
+#: less than ``ftol * max(|f|, 1)``: an *absolute* test for the small losses
+#: of standardised targets, which ends a noise-free fit whose loss still falls
+#: 0.2 % an iteration. It is set to this floor (the loss cannot move any
+#: more), and :func:`run_lbfgs` stops on the relative rule instead.
+LBFGS_FTOL = 10 * np.finfo(np.float64).eps
+#: L-BFGS-B's gradient tolerance, a floor for the same reason.
+LBFGS_GTOL = 1e-10
+
+
+def _relative_progress_stalled(loss_curve, config):
+    """Whether the loss fell by less than ``tol`` of itself over ``n_iter_no_change``.
+
+    Scale-free: a zero-residual fit, whose loss keeps falling geometrically,
+    trains on; a noisy one, whose loss levels off at its noise floor, stops.
+    """
+    n = config.n_iter_no_change
+    if len(loss_curve) <= n:
+        return False
+    before, now = loss_curve[-1 - n], loss_curve[-1]
+    return before - now <= config.tol * abs(before)
+
+
 def run_lbfgs(network, params, X, Y, sample_weight, config, history):
     """Train ``params`` in place with SciPy's L-BFGS-B.
+
+    The run stops after ``max_iter`` iterations or ``max_fun`` loss
+    evaluations, or when the loss has fallen by less than the fraction
+    ``tol`` of itself over the last ``n_iter_no_change`` iterations (or
+    L-BFGS-B's own tests meet their floors: no descent left, or a gradient of
+    at most :data:`LBFGS_GTOL`). MLPRegressor instead hands ``tol`` to
+    L-BFGS-B as its gradient tolerance, an absolute test that, like
+    L-BFGS-B's default ``ftol``, stops fits on standardised targets long
+    before the relative rule does (the reason its defaults were less
+    accurate; ``benchmarks/bench_accuracy.py``).
 
     Returns
     -------
     converged : bool
     """
     coefs, intercepts = params
+    iter_before = history.n_iter
+    stalled = []
     dtype = X.dtype
     cache = {"theta": None, "rmse": None, "best": (np.inf, None)}
 
@@ -346,6 +440,9 @@ def run_lbfgs(network, params, X, Y, sample_weight, config, history):
         history.rmse_curve.append(np.asarray(cache["rmse"], dtype=float))
         if config.verbose:
             print(f"Iteration {history.n_iter}, loss = {history.loss_curve[-1]:.8f}")
+        if _relative_progress_stalled(history.loss_curve[iter_before:], config):
+            stalled.append(history.n_iter)
+            raise StopIteration
 
     theta0 = pack(coefs, intercepts).astype(np.float64)
     first_loss, _ = fun(theta0)
@@ -361,12 +458,14 @@ def run_lbfgs(network, params, X, Y, sample_weight, config, history):
         options={
             "maxiter": config.max_iter,
             "maxfun": config.max_fun,
-            "gtol": config.tol,
+            "gtol": LBFGS_GTOL,
+            "ftol": LBFGS_FTOL,
+            "maxcor": LBFGS_MEMORY,
         },
     )
     theta = result.x if np.isfinite(result.x).all() else cache["best"][1]
     new_coefs, new_intercepts = unpack(theta, network, dtype)
     coefs[:] = new_coefs
     intercepts[:] = new_intercepts
-    history.t += X.shape[0] * max(history.n_iter, 1)
-    return bool(result.status == 0)
+    history.t += X.shape[0] * max(history.n_iter - iter_before, 1)
+    return bool(stalled) or bool(result.status == 0)

@@ -52,26 +52,28 @@ def test_sklearn_compatible_networks(estimator, check):
 
 
 # --------------------------------------------------------------------------- #
-# PSOSearchCV: tiny swarms around the estimators scikit-learn checks
-# GridSearchCV with, and exactly GridSearchCV's expected failures
-# (sklearn/utils/_test_common/instance_generator.py). The default scoring
-# (negative RMSE) is tested in tests/test_search.py: check_regressors_train
-# reads ``score`` as an R^2, so these instances score with "r2" / "accuracy".
+# PSOSearchCV: constructed as a user would, from the estimator and the space
+# alone, around the estimators scikit-learn checks GridSearchCV with, and with
+# exactly GridSearchCV's expected failures
+# (sklearn/utils/_test_common/instance_generator.py). Every parameter keeps its
+# default (scoring=None, cv=None, refit, error_score, ...) except the swarm's
+# size: a default swarm is 50 particles x 100 steps x 5 folds, 25,000 fits and
+# about 90 s a search on this machine, for each of the checks' many fits.
 # --------------------------------------------------------------------------- #
 
-_TINY_SWARM = dict(
-    n_particles=3, n_iterations=2, cv=2, error_score="raise", random_state=0
-)
+
+def _default_search(estimator, param_space):
+    return PSOSearchCV(estimator, param_space).set_params(
+        n_particles=3, n_iterations=2, random_state=0
+    )
+
+
 SEARCH_INSTANCES = [
-    PSOSearchCV(Ridge(), {"alpha": Real(0.1, 1.0)}, scoring="r2", **_TINY_SWARM),
-    PSOSearchCV(
-        LogisticRegression(), {"C": Real(0.1, 1.0)}, scoring="accuracy", **_TINY_SWARM
-    ),
-    PSOSearchCV(
+    _default_search(Ridge(), {"alpha": Real(1e-4, 1e3, prior="log-uniform")}),
+    _default_search(LogisticRegression(), {"C": Real(0.1, 1.0)}),
+    _default_search(
         Pipeline([("pca", PCA()), ("ridge", Ridge())]),
         {"ridge__alpha": Real(0.1, 1.0, prior="log-uniform")},
-        scoring="r2",
-        **_TINY_SWARM,
     ),
 ]
 

@@ -267,7 +267,8 @@ def test_partial_fit_epochs_equal_fit_epochs(data):
     for _ in range(6):
         inc.partial_fit(X, Y)
     np.testing.assert_allclose(inc.predict(X), full.predict(X), rtol=1e-12)
-    assert inc.n_iter_ == 6 and len(inc.loss_curve_) == 6
+    # As MLPRegressor: n_iter_ counts the last call, the curve every epoch.
+    assert inc.n_iter_ == 1 and len(inc.loss_curve_) == 6 and inc.t_ == 6 * len(X)
 
 
 def test_partial_fit_keeps_adam_state(data):
@@ -295,7 +296,7 @@ def test_warm_start_continues_training(data):
         model.fit(X, Y)
         first = model.loss_curve_[-1]
         model.fit(X, Y)
-    assert model.n_iter_ == 10 and len(model.loss_curve_) == 10
+    assert model.n_iter_ == 5 and len(model.loss_curve_) == 10
     assert model.loss_curve_[-1] < first
 
 
@@ -552,3 +553,109 @@ def test_batch_size_larger_than_data_is_clipped(data):
         QANNRegressor(
             solver="sgd", batch_size=1000, max_iter=1, learning_rate_init=0.01
         ).partial_fit(X, Y)
+
+
+# --------------------------------------------------------------------------- #
+# Collapsed fits: constant predictions, or no better than the training mean
+# --------------------------------------------------------------------------- #
+
+
+@pytest.fixture(scope="module")
+def paper_robot_data():
+    """The paper's protocol: unnormalised RMSE features and (mass, inertia)."""
+    from sklearn_qann.robot import make_robot_dataset
+
+    X, y = make_robot_dataset(n_samples=1100, random_state=1, return_X_y=True)
+    return X[:1000], y[:1000], X[1000:], y[1000:]
+
+
+@pytest.mark.parametrize("Regressor", REGRESSORS)
+def test_collapse_at_the_paper_settings_warns_and_is_recorded(
+    Regressor, paper_robot_data
+):
+    X, Y, X_val, Y_val = paper_robot_data
+    model = Regressor(learning_rate_init=1.0, random_state=0)  # gd, 5000 epochs
+    with pytest.warns(
+        ConvergenceWarning,
+        match=r"collapsed with solver='gd', learning_rate_init=1\.0: output 0 "
+        r"predicts a constant .*output 1 predicts a constant.*collapsed_=True\)\. "
+        r"Standardise X and y .* or lower learning_rate_init",
+    ):
+        model.fit(X, Y)
+    assert model.collapsed_ is True
+    np.testing.assert_array_equal(model.collapsed_outputs_, [True, True])
+    assert not model.diverged_
+    assert model.n_iter_ < 100  # it stopped early, as "converged"
+    # Its predictions are honest: those of the mean, no better.
+    pred = model.predict(X_val)
+    assert np.all(np.ptp(pred, axis=0) < 1e-3 * np.ptp(Y, axis=0))
+    rmse = np.sqrt(((pred - Y_val) ** 2).mean(axis=0))
+    mean_rmse = np.sqrt(((Y.mean(axis=0) - Y_val) ** 2).mean(axis=0))
+    np.testing.assert_allclose(rmse, mean_rmse, rtol=1e-2)
+
+
+def test_paper_defaults_flag_the_inertia_they_do_not_learn(paper_robot_data):
+    # The paper's own QANN (lr 0.0091494, unnormalised data) learns the mass
+    # but predicts the inertia no better than its training mean.
+    X, Y, _, _ = paper_robot_data
+    model = QANNRegressor(random_state=0)
+    with pytest.warns(
+        ConvergenceWarning,
+        match=r"output 1 has a training RMSE of [\d.]+, no better than predicting "
+        r"its training mean",
+    ):
+        model.fit(X, Y)
+    np.testing.assert_array_equal(model.collapsed_outputs_, [False, True])
+    assert model.collapsed_ is True
+
+
+@pytest.mark.parametrize("Regressor", REGRESSORS)
+def test_a_healthy_fit_is_not_flagged(Regressor, data):
+    X, Y = data
+    with warnings.catch_warnings():
+        warnings.filterwarnings(
+            "error", message=".*collapsed", category=ConvergenceWarning
+        )
+        warnings.filterwarnings("ignore", message=".*maximum iterations")
+        model = Regressor(solver="lbfgs", max_iter=2000, random_state=0).fit(X, Y)
+    assert model.collapsed_ is False
+    np.testing.assert_array_equal(model.collapsed_outputs_, [False, False])
+
+
+def test_collapse_on_lbfgs_names_the_solver_not_a_learning_rate():
+    X = np.random.default_rng(0).normal(size=(50, 3))
+    y = np.random.default_rng(1).normal(size=50)  # pure noise: nothing to learn
+    model = CANNRegressor(solver="lbfgs", hidden_layer_sizes=(1,), max_iter=3)
+    model.set_params(random_state=0)
+    with pytest.warns(ConvergenceWarning, match=r"collapsed with solver='lbfgs'"):
+        model.fit(X[:, :1] * 0, y)  # a constant input: constant predictions
+    assert model.collapsed_
+
+
+def test_diagnose_collapse_per_output():
+    from sklearn_qann._solvers import COLLAPSE_R2, diagnose_collapse
+
+    rng = np.random.default_rng(0)
+    Y = rng.normal(size=(200, 4))
+    Y[:, 3] = 7.0  # a constant target: nothing to learn, never flagged
+    pred = np.column_stack(
+        [
+            Y[:, 0] + 0.1 * rng.normal(size=200),  # a good fit
+            np.full(200, Y[:, 1].mean()) + 1e-6 * rng.normal(size=200),  # constant
+            Y[:, 2].mean() + 0.5 * rng.normal(size=200),  # worse than the mean
+            np.full(200, 7.0),
+        ]
+    )
+    c = diagnose_collapse(Y, pred)
+    np.testing.assert_array_equal(c.constant, [False, True, False, False])
+    np.testing.assert_array_equal(c.no_better_than_mean, [False, True, True, False])
+    np.testing.assert_array_equal(c.outputs, [False, True, True, False])
+    assert 1 - (c.rmse[0] / c.mean_rmse[0]) ** 2 > COLLAPSE_R2
+    # Weights count: a zero weight removes the rows it covers.
+    w = np.ones(200)
+    w[:100] = 0
+    rows = slice(100, None)
+    weighted = diagnose_collapse(Y, pred, w)
+    plain = diagnose_collapse(Y[rows], pred[rows])
+    np.testing.assert_allclose(weighted.rmse, plain.rmse)
+    np.testing.assert_allclose(weighted.target_spread, plain.target_spread)

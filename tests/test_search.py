@@ -1,5 +1,7 @@
 """Tests of PSOSearchCV and its parameter space (sklearn_qann._search)."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -7,8 +9,9 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.datasets import make_regression
-from sklearn.exceptions import FitFailedWarning
+from sklearn.exceptions import ConvergenceWarning, FitFailedWarning
 from sklearn.linear_model import Ridge
+from sklearn.metrics import r2_score
 from sklearn.model_selection import GridSearchCV, KFold, cross_val_score
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -272,9 +275,9 @@ def test_results_layout_and_best(data):
         search.predict(X),
         clone(Ridge()).set_params(**search.best_params_).fit(X, y).predict(X),
     )
-    # Default scoring is the negative RMSE.
-    rmse = np.sqrt(np.mean((search.predict(X) - y) ** 2))
-    assert search.score(X, y) == pytest.approx(-rmse)
+    # Default scoring is the estimator's own score (R^2), as in GridSearchCV.
+    assert search.scoring is None
+    assert search.score(X, y) == pytest.approx(r2_score(y, search.predict(X)))
 
 
 def test_splits_are_frozen_across_steps(data):
@@ -296,9 +299,7 @@ def test_splits_are_frozen_across_steps(data):
     for params, score in zip(
         res["params"][:4], res["mean_test_score"][:4], strict=True
     ):
-        ref = cross_val_score(
-            Ridge(**params), X, y, cv=folds, scoring="neg_root_mean_squared_error"
-        ).mean()
+        ref = cross_val_score(Ridge(**params), X, y, cv=folds).mean()
         assert score == pytest.approx(ref)
     assert isinstance(search.cv, CountingKFold)  # the parameter is left alone
 
@@ -335,7 +336,7 @@ def test_verbose_shows_a_progress_bar_with_best_score(data, capsys):
     X, y = data
     tiny_search(verbose=1).fit(X, y)
     err = capsys.readouterr().err
-    assert "PSOSearchCV" in err and "3/3" in err and "best=-" in err
+    assert "PSOSearchCV" in err and "3/3" in err and "best=0.99" in err  # R^2
     tiny_search(verbose=0).fit(X, y)
     assert "PSOSearchCV" not in capsys.readouterr().err
 
@@ -358,18 +359,17 @@ class FailingRegressor(RegressorMixin, BaseEstimator):
         return X @ self.coef_ + self.alpha
 
 
+def failing_search(**kwargs):
+    params = dict(n_particles=8, n_iterations=4, cv=3, random_state=0)
+    params.update(kwargs)
+    return PSOSearchCV(FailingRegressor(), {"alpha": (0.0, 1.0)}, **params)
+
+
 @pytest.mark.filterwarnings("ignore:One or more of the test scores")
 @pytest.mark.filterwarnings("ignore:Scoring failed")
 def test_failed_and_diverged_fits_score_worst_and_the_search_goes_on(data):
     X, y = data
-    search = PSOSearchCV(
-        FailingRegressor(),
-        {"alpha": (0.0, 1.0)},
-        n_particles=8,
-        n_iterations=4,
-        cv=3,
-        random_state=0,
-    )
+    search = failing_search()
     with pytest.warns(FitFailedWarning, match="fits failed"):
         search.fit(X, y)
     res = search.cv_results_
@@ -468,6 +468,7 @@ def test_known_best_ridge_alpha_log_uniform_vs_fine_grid():
         n_particles=10,
         n_iterations=15,
         cv=cv,
+        scoring="neg_root_mean_squared_error",
         random_state=0,
     ).fit(X, y)
     best_pso = search.best_params_["alpha"]
@@ -639,3 +640,132 @@ def test_keyboard_interrupt_in_the_first_step_is_reraised(data, interrupting):
     )
     with pytest.raises(KeyboardInterrupt):
         search.fit(X, y)
+
+
+# --------------------------------------------------------------------------- #
+# Health flags: candidates whose fits diverged or collapsed, scores honest
+# --------------------------------------------------------------------------- #
+
+
+class FlaggingRegressor(RegressorMixin, BaseEstimator):
+    """Ridge that reports ``collapsed_`` above alpha 10 and ``diverged_`` above 100."""
+
+    def __init__(self, alpha=1.0):
+        self.alpha = alpha
+
+    def fit(self, X, y):
+        self.ridge_ = Ridge(alpha=self.alpha).fit(X, y)
+        self.collapsed_ = bool(self.alpha > 10)
+        self.diverged_ = np.bool_(self.alpha > 100)
+        return self
+
+    def predict(self, X):
+        return self.ridge_.predict(X)
+
+
+def flag_search(estimator, **kwargs):
+    params = dict(n_particles=8, n_iterations=2, cv=KFold(3), random_state=0)
+    params.update(kwargs)
+    key = "alpha" if isinstance(estimator, FlaggingRegressor) else None
+    if key is None:  # a Pipeline inside a TransformedTargetRegressor
+        key = "regressor__flaggingregressor__alpha"
+    return PSOSearchCV(estimator, {key: Real(1e-2, 1e3, prior="log-uniform")}, **params)
+
+
+def nested_flagging():
+    from sklearn.compose import TransformedTargetRegressor
+
+    return TransformedTargetRegressor(
+        regressor=make_pipeline(StandardScaler(), FlaggingRegressor()),
+        transformer=StandardScaler(),
+    )
+
+
+@pytest.mark.parametrize(
+    "scoring",
+    [
+        None,
+        "neg_root_mean_squared_error",
+        {"r2": "r2", "rmse": "neg_mean_squared_error"},
+    ],
+)
+@pytest.mark.parametrize("nested", [False, True])
+def test_health_flags_in_cv_results_scores_untouched(data, scoring, nested):
+    X, y = data
+    estimator = nested_flagging() if nested else FlaggingRegressor()
+    refit = "r2" if isinstance(scoring, dict) else True
+    search = flag_search(
+        estimator, scoring=scoring, refit=refit, return_train_score=True
+    ).fit(X, y)
+    res = search.cv_results_
+    alphas = np.array([next(iter(p.values())) for p in res["params"]])
+    np.testing.assert_array_equal(res["collapsed"], alphas > 10)
+    np.testing.assert_array_equal(res["diverged"], alphas > 100)
+    assert res["collapsed"].any() and not res["collapsed"].all()
+    assert res["collapsed"].dtype == bool
+    # The same candidates scored without the search: identical scores.
+    key = "mean_test_r2" if isinstance(scoring, dict) else "mean_test_score"
+    metric = "r2" if scoring is None or isinstance(scoring, dict) else scoring
+    for params, score in zip(res["params"], res[key]):
+        ref = cross_val_score(
+            clone(estimator).set_params(**params), X, y, cv=KFold(3), scoring=metric
+        ).mean()
+        assert score == pytest.approx(ref, rel=1e-12)
+    assert not any(k.startswith("__") or "health" in k for k in res)
+    assert not any("collapsed" in k for k in res if k != "collapsed")
+    # The scorer the search keeps is the user's, not the recording wrapper.
+    assert "Health" not in type(search.scorer_).__name__
+    assert np.isfinite(search.score(X, y))
+
+
+def test_health_flags_false_for_estimators_without_them(data):
+    X, y = data
+    res = tiny_search().fit(X, y).cv_results_
+    assert res["collapsed"].tolist() == res["diverged"].tolist() == [False] * 12
+
+
+def test_health_flags_survive_failed_fits_and_callable_scoring(data):
+    X, y = data
+
+    def neg_mae(estimator, X, y):
+        return -np.mean(np.abs(estimator.predict(X) - y))
+
+    search = failing_search(n_iterations=2, scoring=neg_mae)
+    with pytest.warns(FitFailedWarning):
+        search.fit(X, y)
+    res = search.cv_results_
+    assert np.isnan(res["mean_test_score"]).any()
+    assert not res["collapsed"].any() and not res["diverged"].any()
+
+
+def test_collapsed_candidates_flagged_at_the_paper_settings():
+    # The paper's protocol on the robot data: unnormalised features, gd for
+    # 5000 epochs, learning rates drawn uniformly from [1e-5, 1].
+    from sklearn_qann import QANNRegressor
+    from sklearn_qann.robot import make_robot_dataset
+
+    X, y = make_robot_dataset(n_samples=240, random_state=1, return_X_y=True)
+    search = paper_learning_rate_search(QANNRegressor(random_state=0), cv=KFold(3))
+    search.set_params(n_particles=5, n_iterations=1, random_state=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        search.fit(X, y)
+        res = search.cv_results_
+        for params, flagged, score in zip(
+            res["params"], res["collapsed"], res["mean_test_score"]
+        ):
+            fits = [
+                QANNRegressor(random_state=0, **params).fit(X[tr], y[tr])
+                for tr, _ in KFold(3).split(X)
+            ]
+            assert flagged == any(f.collapsed_ for f in fits)
+            ref = cross_val_score(
+                QANNRegressor(random_state=0, **params),
+                X,
+                y,
+                cv=KFold(3),
+                scoring="neg_root_mean_squared_error",
+            ).mean()
+            assert score == pytest.approx(ref, rel=1e-12)
+    lrs = np.array([p["learning_rate_init"] for p in res["params"]])
+    assert res["collapsed"][lrs > 0.5].all()
