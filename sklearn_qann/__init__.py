@@ -5,16 +5,10 @@ Hybrid Artificial Neural Network for Identifying the Dynamic Parameters of
 Mobile Car-Like Robots", *Mathematics* 13, 2856.
 """
 
-from . import activations, pso, robot
-from ._regressors import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor
-from ._search import (
-    PAPER_PSO_SETTINGS,
-    Categorical,
-    Integer,
-    PSOSearchCV,
-    Real,
-    paper_learning_rate_search,
-)
+import sys as _sys
+
+from . import networks, robot, search, study
+from .networks import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor, activations
 from .robot import (
     CarLikeRobotSimulator,
     identify_least_squares,
@@ -22,6 +16,20 @@ from .robot import (
     make_robot_dataset,
     simulate,
 )
+from .search import (
+    PAPER_PSO_SETTINGS,
+    Categorical,
+    Integer,
+    PSOSearchCV,
+    Real,
+    paper_learning_rate_search,
+    pso,
+)
+
+# ``sklearn_qann.activations`` and ``sklearn_qann.pso`` name the same module
+# objects as their homes in the wings, for ``import sklearn_qann.pso`` too.
+_sys.modules[f"{__name__}.activations"] = activations
+_sys.modules[f"{__name__}.pso"] = pso
 
 __version__ = "0.1.0.dev0"
 
@@ -39,9 +47,12 @@ __all__ = [
     "identify_least_squares",
     "make_paper_splits",
     "make_robot_dataset",
+    "networks",
     "paper_learning_rate_search",
     "pso",
     "robot",
+    "search",
     "simulate",
+    "study",
     "__version__",
 ]

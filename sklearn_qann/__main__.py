@@ -1,8 +1,8 @@
-"""``python -m sklearn_qann``: run the study (see :mod:`sklearn_qann._cli`)."""
+"""``python -m sklearn_qann``: run the study (see :mod:`sklearn_qann.study`)."""
 
 import sys
 
-from ._cli import main
+from .study import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,4 +1,4 @@
-"""Tests of PSOSearchCV and its parameter space (sklearn_qann._search)."""
+"""Tests of PSOSearchCV and its parameter space (sklearn_qann.search._search)."""
 
 import warnings
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-_PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_accuracy.py"
+_PATH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_accuracy.py"
 _spec = importlib.util.spec_from_file_location("bench_accuracy", _PATH)
 bench = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(bench)

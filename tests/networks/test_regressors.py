@@ -633,7 +633,7 @@ def test_collapse_on_lbfgs_names_the_solver_not_a_learning_rate():
 
 
 def test_diagnose_collapse_per_output():
-    from sklearn_qann._solvers import COLLAPSE_R2, diagnose_collapse
+    from sklearn_qann.networks._solvers import COLLAPSE_R2, diagnose_collapse
 
     rng = np.random.default_rng(0)
     Y = rng.normal(size=(200, 4))

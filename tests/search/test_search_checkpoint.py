@@ -192,7 +192,7 @@ def test_unreadable_checkpoint(tmp_path):
 
 
 def test_save_is_atomic(tmp_path, monkeypatch):
-    from sklearn_qann import _checkpoint
+    from sklearn_qann.search import _checkpoint
 
     path = tmp_path / "state.ckpt"
     _checkpoint.save(path, {"version": 1, "a": 1})

@@ -1,11 +1,11 @@
-"""Tests of the training loops in sklearn_qann._solvers."""
+"""Tests of the training loops in sklearn_qann.networks._solvers."""
 
 import numpy as np
 import pytest
 
-from sklearn_qann._activations import get_activation
-from sklearn_qann._network import Network, init_params, loss_and_gradients
-from sklearn_qann._solvers import (
+from sklearn_qann.networks._activations import get_activation
+from sklearn_qann.networks._network import Network, init_params, loss_and_gradients
+from sklearn_qann.networks._solvers import (
     DIVERGENCE_FACTOR,
     Adam,
     GradientDescent,

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from sklearn_qann._activations import get_activation
-from sklearn_qann._network import (
+from sklearn_qann.activations import ACTIVATIONS
+from sklearn_qann.networks._activations import get_activation
+from sklearn_qann.networks._network import (
     Network,
     all_finite,
     forward,
@@ -14,7 +15,6 @@ from sklearn_qann._network import (
     predict,
     unpack,
 )
-from sklearn_qann.activations import ACTIVATIONS
 
 NAMES = sorted(ACTIVATIONS)
 

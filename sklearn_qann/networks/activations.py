@@ -2,7 +2,7 @@
 
 The tables :data:`ACTIVATIONS` and :data:`DERIVATIVES` map each name to a
 vectorised function; :func:`get_activation` resolves a name or a user's
-``(function, derivative)`` pair. See :mod:`sklearn_qann._activations` for the
+``(function, derivative)`` pair. See :mod:`sklearn_qann.networks._activations` for the
 formulas.
 """
 

@@ -1,4 +1,4 @@
-"""Training loops on top of the pure kernels of :mod:`sklearn_qann._network`.
+"""Training loops on top of the pure kernels of :mod:`sklearn_qann.networks._network`.
 
 Four solvers, named as in scikit-learn where they exist there:
 

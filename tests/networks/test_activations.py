@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 from scipy.special import expit
 
-from sklearn_qann._activations import _VALUE_AND_DERIVATIVE
 from sklearn_qann.activations import (
     ACTIVATIONS,
     DERIVATIVES,
@@ -20,6 +19,7 @@ from sklearn_qann.activations import (
     qrelu,
     qsigmoid,
 )
+from sklearn_qann.networks._activations import _VALUE_AND_DERIVATIVE
 
 NAMES = sorted(ACTIVATIONS)
 
@@ -235,7 +235,7 @@ def test_get_activation_failing_callable():
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 def test_polynomial_sine_matches_numpy_on_its_range(dtype):
-    from sklearn_qann._activations import _sin_quarter
+    from sklearn_qann.networks._activations import _sin_quarter
 
     x = np.linspace(0, np.pi / 4, 200001).astype(dtype)
     expected = np.sin(x)
@@ -246,7 +246,7 @@ def test_polynomial_sine_matches_numpy_on_its_range(dtype):
 
 
 def test_select_matches_where_and_is_exact_for_the_small_branch():
-    from sklearn_qann._activations import _select
+    from sklearn_qann.networks._activations import _select
 
     rng = np.random.default_rng(0)
     mask = rng.random(1000) < 0.5

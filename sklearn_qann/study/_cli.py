@@ -24,8 +24,8 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
-from ._regressors import CANNRegressor, QANNRegressor
-from .robot import make_robot_dataset
+from ..networks import CANNRegressor, QANNRegressor
+from ..robot import make_robot_dataset
 
 
 def _rmse(Y_true, Y_pred):
