@@ -305,10 +305,10 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         self.n_iter_ = history.n_iter - iter_before  # this call's, as MLPRegressor
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
             Y_fit = predict(network, coefs, intercepts, X)
-        self._collapse = diagnose_collapse(Y, Y_fit, sample_weight)
-        self.collapsed_outputs_ = self._collapse.outputs
-        self.collapsed_ = bool(self.collapsed_outputs_.any())
-        self._warn(converged, incremental)
+        collapse = diagnose_collapse(Y, Y_fit, sample_weight)
+        self.collapsed_outputs_ = collapse.outputs
+        self.collapsed_ = bool(collapse.outputs.any())
+        self._warn(converged, incremental, collapse)
         return self
 
     def _validation_split(self, X, Y, sample_weight, rng):
@@ -333,7 +333,6 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         self.n_outputs_ = coefs[-1].shape[-1]
         self.n_layers_ = len(coefs) + 1
         self.out_activation_ = self._network.activations[-1].name
-        self.n_iter_ = history.n_iter
         self.t_ = history.t
         self.loss_curve_ = list(history.loss_curve)
         self.rmse_curve_ = (
@@ -353,7 +352,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         self.diverged_ = history.diverged_epoch is not None
         self.diverged_epoch_ = history.diverged_epoch
 
-    def _warn(self, converged, incremental):
+    def _warn(self, converged, incremental, collapse):
         if self.diverged_:
             warnings.warn(
                 f"{type(self).__name__} diverged at epoch {self.diverged_epoch_} with "
@@ -364,7 +363,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
                 ConvergenceWarning,
             )
         elif self.collapsed_ and not incremental:
-            warnings.warn(self._collapse_message(converged), ConvergenceWarning)
+            warnings.warn(
+                self._collapse_message(collapse, converged), ConvergenceWarning
+            )
         if not converged and not incremental and not self.diverged_:
             warnings.warn(
                 f"{type(self).__name__} with solver={self.solver!r}: maximum "
@@ -373,8 +374,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
                 ConvergenceWarning,
             )
 
-    def _collapse_message(self, converged):
-        c = self._collapse
+    def _collapse_message(self, c, converged):
         causes = []
         for k in np.flatnonzero(c.outputs):
             if c.constant[k]:
@@ -385,7 +385,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
             else:
                 causes.append(
                     f"output {k} has a training RMSE of {c.rmse[k]:.4g}, no better "
-                    f"than predicting its training mean ({c.mean_rmse[k]:.4g})"
+                    f"than predicting its training mean ({c.target_spread[k]:.4g})"
                 )
         if self.solver == "lbfgs":
             setting = "solver='lbfgs'"

@@ -45,9 +45,8 @@ class Collapse:
     constant: np.ndarray  # bool, predictions constant
     no_better_than_mean: np.ndarray  # bool, training R^2 <= COLLAPSE_R2
     prediction_spread: np.ndarray
-    target_spread: np.ndarray
+    target_spread: np.ndarray  # also the RMSE of predicting the training mean
     rmse: np.ndarray
-    mean_rmse: np.ndarray  # RMSE of predicting the training mean
 
     @property
     def outputs(self):
@@ -77,7 +76,6 @@ def diagnose_collapse(Y, Y_pred, sample_weight=None):
         prediction_spread=pred_sd,
         target_spread=target_sd,
         rmse=rmse,
-        mean_rmse=target_sd,
     )
 
 

@@ -650,7 +650,7 @@ def test_diagnose_collapse_per_output():
     np.testing.assert_array_equal(c.constant, [False, True, False, False])
     np.testing.assert_array_equal(c.no_better_than_mean, [False, True, True, False])
     np.testing.assert_array_equal(c.outputs, [False, True, True, False])
-    assert 1 - (c.rmse[0] / c.mean_rmse[0]) ** 2 > COLLAPSE_R2
+    assert 1 - (c.rmse[0] / c.target_spread[0]) ** 2 > COLLAPSE_R2
     # Weights count: a zero weight removes the rows it covers.
     w = np.ones(200)
     w[:100] = 0
