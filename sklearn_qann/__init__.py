@@ -25,6 +25,7 @@ from .search import (
     paper_learning_rate_search,
     pso,
 )
+from .study import make_identification_pipeline, run_study
 
 # ``sklearn_qann.activations`` and ``sklearn_qann.pso`` name the same module
 # objects as their homes in the wings, for ``import sklearn_qann.pso`` too.
@@ -45,12 +46,14 @@ __all__ = [
     "Real",
     "activations",
     "identify_least_squares",
+    "make_identification_pipeline",
     "make_paper_splits",
     "make_robot_dataset",
     "networks",
     "paper_learning_rate_search",
     "pso",
     "robot",
+    "run_study",
     "search",
     "simulate",
     "study",

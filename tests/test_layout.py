@@ -93,9 +93,14 @@ def test_no_public_name_lost():
 def test_subpackage_names_are_re_exported_at_the_top(part):
     module = importlib.import_module(f"sklearn_qann.{part}")
     assert module.__all__
-    for name in module.__all__:
-        if part == "robot" or name in ("main", "run_study"):
-            continue  # robot keeps its own namespace; the study is run, not imported
+    names = module.__all__
+    if part == "study":
+        # The study keeps its helpers in its own namespace; its two entry
+        # points are at the top.
+        names = ["make_identification_pipeline", "run_study"]
+    elif part == "robot":
+        names = []  # robot keeps its own namespace
+    for name in names:
         assert getattr(sklearn_qann, name) is getattr(module, name), name
 
 

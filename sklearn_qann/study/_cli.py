@@ -1,144 +1,156 @@
-"""The ``sklearn-qann`` command: the paper's study on a small built-in default.
+"""``sklearn-qann study`` / ``python -m sklearn_qann study``: a thin CLI.
 
-Simulates robots of random (mass, inertia), turns their tracking errors into
-20-window RMSE profiles, and fits the paper's QANN and CANN on them twice:
-
-- ``paper``: as published, unnormalised inputs and targets, full-batch
-  gradient descent with the learning rates of the paper's Table 3;
-- ``standardised``: the same networks inside ``StandardScaler`` and a
-  ``TransformedTargetRegressor``, trained by L-BFGS.
-
-It prints the training and validation RMSE of each target, next to the RMSE of
-predicting the training mean.
+Every option maps to a :func:`~sklearn_qann.study.run_study` argument. Bad
+input exits with status 2 and one line naming the option and the value,
+before anything is written.
 """
 
 from __future__ import annotations
 
 import argparse
-import time
-import warnings
+import sys
 
-import numpy as np
-from sklearn.compose import TransformedTargetRegressor
-from sklearn.exceptions import ConvergenceWarning
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-
-from ..networks import CANNRegressor, QANNRegressor
-from ..robot import make_robot_dataset
+from ._config import PRESETS, StudyError
+from ._pipeline import PROTOCOLS
+from ._run import run_study
 
 
-def _rmse(Y_true, Y_pred):
-    return np.sqrt(np.mean((Y_true - Y_pred) ** 2, axis=0))
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        # One line, argparse's "prog: error: ..." form, status 2.
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_models(epochs, seed):
-    """The four (network, protocol) combinations of the study."""
-    models = {}
-    for Net in (QANNRegressor, CANNRegressor):
-        name = Net.__name__.replace("Regressor", "")
-        models[(name, "paper")] = Net(max_iter=epochs, tol=0.0, random_state=seed)
-        models[(name, "standardised")] = TransformedTargetRegressor(
-            regressor=make_pipeline(
-                StandardScaler(),
-                Net(solver="lbfgs", max_iter=epochs, random_state=seed),
-            ),
-            transformer=StandardScaler(),
-        )
-    return models
+def _integer(low):
+    """An argparse type: an integer >= ``low``."""
+
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"must be an integer >= {low}, got {text!r}"
+            ) from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+        return value
+
+    return parse
 
 
-def run_study(n_train=1000, n_val=100, epochs=5000, noise_std=0.0, seed=0, out=print):
-    """Simulate, fit and report; returns the table as a list of dicts."""
-    start = time.perf_counter()
-    data = make_robot_dataset(
-        n_samples=n_train + n_val, noise_std=noise_std, random_state=seed
-    )
-    X, Y = data.data, data.target
-    X_tr, X_val, Y_tr, Y_val = X[:n_train], X[n_train:], Y[:n_train], Y[n_train:]
-    out(
-        f"Simulated {n_train} training and {n_val} validation robots "
-        f"(noise_std={noise_std} m) in {time.perf_counter() - start:.2f} s; "
-        f"{X.shape[1]} RMSE features, targets {list(data.target_names)}."
-    )
+def _jobs(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value == 0:
+        raise argparse.ArgumentTypeError("must not be 0 (-1 uses every core)")
+    return value
 
-    rows = []
-    mean = Y_tr.mean(axis=0)
-    rows.append(
-        dict(
-            model="mean",
-            protocol="baseline",
-            seconds=0.0,
-            diverged=False,
-            train=_rmse(Y_tr, mean),
-            validation=_rmse(Y_val, mean),
-        )
-    )
-    for (name, protocol), model in build_models(epochs, seed).items():
-        t0 = time.perf_counter()
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", ConvergenceWarning)
-            model.fit(X_tr, Y_tr)
-        net = model if protocol == "paper" else model.regressor_[-1]
-        rows.append(
-            dict(
-                model=name,
-                protocol=protocol,
-                seconds=time.perf_counter() - t0,
-                diverged=bool(net.diverged_),
-                collapsed=[bool(c) for c in net.collapsed_outputs_],
-                warned=any("diverged" in str(w.message) for w in caught),
-                train=_rmse(Y_tr, model.predict(X_tr)),
-                validation=_rmse(Y_val, model.predict(X_val)),
+
+def _noise(text):
+    levels = []
+    for part in text.split(","):
+        try:
+            value = float(part)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"must be comma-separated numbers in mm, got {text!r}"
+            ) from None
+        if not value >= 0 or value == float("inf"):
+            raise argparse.ArgumentTypeError(
+                f"must be finite and >= 0 mm, got {text!r}"
             )
-        )
+        levels.append(value)
+    return levels
 
-    names = list(data.target_names)
-    header = (
-        f"{'model':<6} {'protocol':<13} "
-        + " ".join(f"{'train ' + n:>17}" for n in names)
-        + " "
-        + " ".join(f"{'val ' + n:>17}" for n in names)
-        + f" {'fit s':>7}"
+
+def build_parser():
+    parser = _Parser(
+        prog="sklearn-qann",
+        description="Identify robot mass and inertia with QANN and CANN, as in "
+        "Numbi, Fazilat & Zioui (2025), and write the study's report.",
     )
-    out("")
-    out("RMSE per target (mass in kg, inertia in kg m^2)")
-    out(header)
-    for r in rows:
-        values = " ".join(f"{v:>17.6g}" for v in (*r["train"], *r["validation"]))
-        flag = "  (diverged)" if r["diverged"] else ""
-        if any(r.get("collapsed", ())):
-            which = [n for n, c in zip(names, r["collapsed"]) if c]
-            flag += f"  (collapsed: {', '.join(which)})"
-        out(f"{r['model']:<6} {r['protocol']:<13} {values} {r['seconds']:>7.2f}{flag}")
-    out("")
-    out(
-        f"Total {time.perf_counter() - start:.1f} s. 'paper': unnormalised data, "
-        f"gradient descent, Table 3 learning rates, {epochs} epochs; "
-        "'standardised': scaled inputs and targets, L-BFGS."
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    study = sub.add_parser(
+        "study",
+        help="run the study and write its report",
+        description="Run the QANN vs CANN study and write report.md, report.html, "
+        "trials.csv, config.json, cv_results/ and figures/ into --out. Rerunning "
+        "into the same folder resumes it.",
     )
-    return rows
+    study.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        default="quick",
+        help="quick (default, a few minutes) or paper (the paper's settings)",
+    )
+    study.add_argument(
+        "--trials", type=_integer(1), help="trials per network and protocol"
+    )
+    study.add_argument(
+        "--n-jobs", type=_jobs, default=-1, help="parallel fits (default -1: all cores)"
+    )
+    study.add_argument(
+        "--out",
+        default="sklearn-qann-study",
+        help="output folder (default %(default)s)",
+    )
+    study.add_argument(
+        "--noise",
+        type=_noise,
+        help="noise sweep levels in mm, comma-separated (default 0,0.1,1,5)",
+    )
+    study.add_argument(
+        "--protocol",
+        choices=[*PROTOCOLS, "both"],
+        default="both",
+        help="paper (raw data, gd), standardised (scaled, L-BFGS) or both",
+    )
+    study.add_argument("--seed", type=_integer(0), help="the study's seed (default 0)")
+    study.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a dask.distributed scheduler to run the fits on",
+    )
+    study.add_argument(
+        "--fresh",
+        action="store_true",
+        help="replace a different study found in --out instead of refusing",
+    )
+    return parser
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(
-        prog="sklearn-qann",
-        description="Run the QANN vs CANN identification study on simulated robots.",
-    )
-    parser.add_argument("--n-train", type=int, default=1000, help="training robots")
-    parser.add_argument("--n-val", type=int, default=100, help="validation robots")
-    parser.add_argument("--epochs", type=int, default=5000, help="training epochs")
-    parser.add_argument(
-        "--noise-std", type=float, default=0.0, help="position measurement noise in m"
-    )
-    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    """Entry point of ``sklearn-qann`` and ``python -m sklearn_qann``."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
+        argv = ["study", *argv]  # the study is the default command
+    parser = build_parser()
     args = parser.parse_args(argv)
-    for name in ("n_train", "n_val", "epochs"):
-        if getattr(args, name) < 1:
-            parser.error(
-                f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
-            )
-    if args.noise_std < 0:
-        parser.error(f"--noise-std must be >= 0, got {args.noise_std}")
-    run_study(args.n_train, args.n_val, args.epochs, args.noise_std, args.seed)
+    try:
+        run_study(
+            args.preset,
+            out=args.out,
+            n_trials=args.trials,
+            noise_mm=args.noise,
+            protocols=args.protocol,
+            seed=args.seed,
+            n_jobs=args.n_jobs,
+            scheduler=args.scheduler,
+            fresh=args.fresh,
+        )
+    except StudyError as exc:
+        option = str(exc).split(":", 1)[0]
+        flag = {
+            "out": "--out",
+            "n_trials": "--trials",
+            "seed": "--seed",
+            "noise": "--noise",
+            "protocol": "--protocol",
+            "preset": "--preset",
+            "scheduler": "--scheduler",
+        }.get(option)
+        message = str(exc) if flag is None else f"argument {flag}: {exc}"
+        parser.exit(2, f"{parser.prog} study: error: {message}\n")
     return 0

@@ -1,60 +1,116 @@
-"""The study command: ``sklearn-qann`` / ``python -m sklearn_qann``."""
+"""The command line: ``sklearn-qann study`` / ``python -m sklearn_qann study``."""
 
+import re
 import subprocess
 import sys
 
 import pytest
 
-from sklearn_qann.study import main, run_study
-
-
-def test_run_study_prints_the_table(capsys):
-    rows = run_study(n_train=60, n_val=20, epochs=30, seed=0)
-    out = capsys.readouterr().out
-    assert [(r["model"], r["protocol"]) for r in rows] == [
-        ("mean", "baseline"),
-        ("QANN", "paper"),
-        ("QANN", "standardised"),
-        ("CANN", "paper"),
-        ("CANN", "standardised"),
-    ]
-    assert "RMSE per target" in out and "val inertia" in out
-    for row in rows[1:]:
-        assert len(row["collapsed"]) == 2
-        assert row["validation"].shape == (2,)
+from sklearn_qann.study import _cli, main
 
 
 @pytest.mark.parametrize(
-    "argv, match",
+    "argv, needle",
     [
-        (["--n-train", "0"], "--n-train must be >= 1, got 0"),
-        (["--epochs", "-3"], "--epochs must be >= 1, got -3"),
-        (["--noise-std", "-1"], "--noise-std must be >= 0, got -1.0"),
+        (["--preset", "huge"], "argument --preset: invalid choice: 'huge'"),
+        (["--trials", "0"], "argument --trials: must be >= 1, got 0"),
+        (["--trials", "two"], "argument --trials: must be an integer >= 1, got 'two'"),
+        (["--noise", "-1"], "argument --noise: must be finite and >= 0 mm, got '-1'"),
+        (["--noise", "0,x"], "argument --noise: must be comma-separated numbers in mm"),
+        (["--seed", "-3"], "argument --seed: must be >= 0, got -3"),
+        (["--n-jobs", "0"], "argument --n-jobs: must not be 0"),
+        (["--protocol", "raw"], "argument --protocol: invalid choice: 'raw'"),
+        (["--bogus"], "unrecognized arguments: --bogus"),
     ],
 )
-def test_bad_options_exit_2_naming_the_option(argv, match, capsys):
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(
+    argv, needle, tmp_path, capsys
+):
+    out = tmp_path / "out"
     with pytest.raises(SystemExit) as info:
-        main(argv)
+        main(["study", "--out", str(out), *argv])
     assert info.value.code == 2
-    assert match in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err, err
+    assert re.match(r"sklearn-qann( study)?: error: ", err)
+    assert not out.exists()
 
 
-def test_python_dash_m_runs_the_study():
+def test_an_output_path_that_is_a_file_exits_2(tmp_path, capsys):
+    target = tmp_path / "report.txt"
+    target.write_text("mine")
+    with pytest.raises(SystemExit) as info:
+        main(["study", "--out", str(target)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "argument --out: out: " in err and "report.txt' is a file" in err
+    assert target.read_text() == "mine"
+
+
+def test_options_map_to_run_study(monkeypatch):
+    calls = []
+    monkeypatch.setattr(_cli, "run_study", lambda *a, **k: calls.append((a, k)))
+    assert (
+        main(
+            [
+                "study",
+                "--preset",
+                "paper",
+                "--trials",
+                "7",
+                "--n-jobs",
+                "2",
+                "--out",
+                "o",
+                "--noise",
+                "0,2.5",
+                "--protocol",
+                "paper",
+                "--seed",
+                "4",
+                "--fresh",
+                "--scheduler",
+                "tcp://h:8786",
+            ]
+        )
+        == 0
+    )
+    ((args, kwargs),) = calls
+    assert args == ("paper",)
+    assert kwargs == dict(
+        out="o",
+        n_trials=7,
+        noise_mm=[0.0, 2.5],
+        protocols="paper",
+        seed=4,
+        n_jobs=2,
+        scheduler="tcp://h:8786",
+        fresh=True,
+    )
+    calls.clear()
+    main([])  # the study is the default command, on the quick preset
+    ((args, kwargs),) = calls
+    assert args == ("quick",) and kwargs["n_jobs"] == -1 and kwargs["fresh"] is False
+
+
+def test_python_dash_m_has_the_study_command():
     result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "sklearn_qann",
-            "--n-train",
-            "40",
-            "--n-val",
-            "10",
-            "--epochs",
-            "20",
-        ],
+        [sys.executable, "-m", "sklearn_qann", "study", "--help"],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=120,
     )
     assert result.returncode == 0, result.stderr
-    assert "QANN   standardised" in result.stdout
+    for option in (
+        "--preset",
+        "--trials",
+        "--n-jobs",
+        "--out",
+        "--noise",
+        "--protocol",
+        "--seed",
+        "--scheduler",
+        "--fresh",
+    ):
+        assert option in result.stdout

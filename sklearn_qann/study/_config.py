@@ -1,0 +1,111 @@
+"""The study's presets and the validation of its settings."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+from ._pipeline import PROTOCOLS
+
+#: Every setting of a study; a preset fills them all. The 50/21 split runs
+#: ``n_trials`` trials too; the noise sweep ``min(noise_trials, n_trials)``.
+PRESETS = {
+    "quick": {
+        "n_train": 200,
+        "n_val": 100,
+        "n_trials": 10,
+        "epochs": 1000,
+        "n_particles": 6,
+        "n_iterations": 4,
+        "noise_mm": [0.0, 0.1, 1.0, 5.0],
+        "noise_trials": 3,
+        "protocols": list(PROTOCOLS),
+        "seed": 0,
+    },
+    "paper": {
+        "n_train": 1000,
+        "n_val": 100,
+        "n_trials": 100,
+        "epochs": 5000,
+        "n_particles": 50,
+        "n_iterations": 100,
+        "noise_mm": [0.0, 0.1, 1.0, 5.0],
+        "noise_trials": 10,
+        "protocols": list(PROTOCOLS),
+        "seed": 0,
+    },
+}
+
+_COUNTS = (
+    "n_train",
+    "n_val",
+    "n_trials",
+    "epochs",
+    "n_particles",
+    "n_iterations",
+    "noise_trials",
+)
+
+
+class StudyError(ValueError):
+    """A bad study setting, or an output folder holding another study."""
+
+
+def _positive_int(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise StudyError(f"{name} must be an integer >= 1, got {value!r}.")
+    if value < 1:
+        raise StudyError(f"{name} must be >= 1, got {value}.")
+    return int(value)
+
+
+def make_settings(preset="quick", **overrides):
+    """The full settings of a study: ``preset`` with ``overrides`` (None: keep).
+
+    Raises
+    ------
+    StudyError
+        Naming the setting and the bad value.
+    """
+    if preset not in PRESETS:
+        raise StudyError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}.")
+    settings = {"preset": preset, **PRESETS[preset]}
+    for name, value in overrides.items():
+        if name not in settings or name == "preset":
+            raise StudyError(f"unknown study setting {name!r}.")
+        if value is not None:
+            settings[name] = value
+    for name in _COUNTS:
+        settings[name] = _positive_int(name, settings[name])
+    settings["noise_trials"] = min(settings["noise_trials"], settings["n_trials"])
+    settings["noise_mm"] = _noise_levels(settings["noise_mm"])
+    protocols = settings["protocols"]
+    if isinstance(protocols, str):
+        protocols = list(PROTOCOLS) if protocols == "both" else [protocols]
+    protocols = list(protocols)
+    bad = [p for p in protocols if p not in PROTOCOLS]
+    if bad or not protocols:
+        raise StudyError(
+            f"protocol must be one of {[*PROTOCOLS, 'both']}, got {settings['protocols']!r}."
+        )
+    settings["protocols"] = [p for p in PROTOCOLS if p in protocols]
+    seed = settings["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise StudyError(f"seed must be an integer >= 0, got {seed!r}.")
+    settings["seed"] = int(seed)
+    return settings
+
+
+def _noise_levels(levels):
+    if isinstance(levels, numbers.Real):
+        levels = [levels]
+    out = []
+    for level in levels:
+        if isinstance(level, bool) or not isinstance(level, numbers.Real):
+            raise StudyError(f"noise must be numbers in mm, got {level!r}.")
+        if not math.isfinite(level) or level < 0:
+            raise StudyError(f"noise must be finite and >= 0 (mm), got {level!r}.")
+        out.append(float(level))
+    if not out:
+        raise StudyError("noise needs at least one level (mm).")
+    return sorted(set(out))

@@ -1,0 +1,228 @@
+"""The study's figures: the paper's Figures 3-10 and ours, as PNG files.
+
+Each function draws one figure from the study's results and saves it; none
+fits anything. matplotlib is imported lazily with the non-interactive Agg
+backend, so a study runs on a machine without a display.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..networks import activations as act
+from ..robot import simulate
+from ._trials import TARGETS, UNITS
+
+COLORS = {"QANN": "tab:purple", "CANN": "tab:green", "LS": "tab:gray"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path):
+    # No timestamp in the file: the same study gives the same bytes.
+    fig.savefig(path, dpi=90, metadata={"Software": None})
+    _plt().close(fig)
+    return path
+
+
+def activations(path):
+    """Figures 3-5: each quantum-inspired activation beside its counterpart."""
+    plt = _plt()
+    z = np.linspace(-4, 4, 401)
+    pairs = [("qrelu", "relu"), ("qlinear", "identity"), ("qsigmoid", "logistic")]
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.4), sharex=True)
+    for j, (q, c) in enumerate(pairs):
+        for name, style in ((q, "-"), (c, "--")):
+            axes[0, j].plot(z, act.ACTIVATIONS[name](z), style, label=name)
+            axes[1, j].plot(z, act.DERIVATIVES[name](z), style, label=name)
+        axes[0, j].set(title=f"{q} vs {c}", ylabel="f(z)")
+        axes[1, j].set(xlabel="pre-activation z", ylabel="f'(z)")
+        axes[0, j].legend()
+        axes[1, j].legend()
+    fig.suptitle("Activations and their exact derivatives (paper Figs. 3-5)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def trajectories(path):
+    """Figure 6: desired and actual paths of the four corner robots."""
+    plt = _plt()
+    mass = np.array([5.0, 5.0, 20.0, 20.0])
+    inertia = np.array([0.1, 0.25, 0.1, 0.25])
+    res = simulate(mass, inertia)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    ax = axes[0]
+    ax.plot(*res.desired_pose[:, :2].T, "k--", lw=2, label="desired")
+    for k in range(4):
+        label = f"m = {mass[k]:g} kg, Iz = {inertia[k]:g} kg m$^2$"
+        ax.plot(*res.pose[k, :, :2].T, lw=1.2, label=label)
+        axes[1].plot(res.time, np.hypot(*res.error[k].T), lw=1.2, label=label)
+    ax.set(xlabel="X [m]", ylabel="Y [m]", title="Desired and actual paths (Fig. 6)")
+    ax.set_aspect("equal")
+    ax.legend(fontsize=8)
+    axes[1].set(
+        xlabel="t [s]", ylabel="position error [m]", title="Tracking error over the run"
+    )
+    axes[1].legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def cost_curves(details, protocol, path):
+    """Figure 7: training RMSE per epoch of both networks, per target."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for network, d in details.items():
+        curve = np.asarray(d["rmse_curve"])
+        epochs = np.arange(1, len(curve) + 1)
+        for j in range(len(TARGETS)):
+            axes[j].plot(epochs, curve[:, j], color=COLORS[network], label=network)
+    for j, t in enumerate(TARGETS):
+        axes[j].set(
+            xlabel="epoch (L-BFGS iteration)",
+            ylabel=f"training RMSE [{UNITS[t]}]",
+            title=f"{t}: cost per epoch, {protocol} protocol (Fig. 7)",
+            yscale="log",
+        )
+        axes[j].legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def predictions(details, protocol, path):
+    """Figures 8-10: predicted against actual, training and validation."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9.5))
+    for i, (part, fig_no) in enumerate((("train", "8-9"), ("val", "10"))):
+        for j, t in enumerate(TARGETS):
+            ax = axes[i, j]
+            for network, d in details.items():
+                y = np.asarray(d[part])[:, j]
+                p = np.asarray(d[f"pred_{part}"])[:, j]
+                ax.scatter(y, p, s=10, alpha=0.6, color=COLORS[network], label=network)
+            y = np.asarray(next(iter(details.values()))[part])[:, j]
+            lims = [y.min(), y.max()]
+            ax.plot(lims, lims, "k--", lw=1, label="ideal")
+            name = "training" if part == "train" else "validation"
+            ax.set(
+                xlabel=f"actual {t} [{UNITS[t]}]",
+                ylabel=f"predicted {t} [{UNITS[t]}]",
+                title=f"{t}, {name} (Fig. {fig_no}), {protocol}",
+            )
+            ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def swarm(searches, path):
+    """The swarm's convergence and every particle's score, per search."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for (protocol, network), s in searches.items():
+        style = "-" if protocol == "paper" else ":"
+        best = -np.asarray(s["convergence_curve"])
+        axes[0].plot(
+            np.arange(1, len(best) + 1),
+            best,
+            style,
+            marker="o",
+            color=COLORS[network],
+            label=f"{network}, {protocol}",
+        )
+        values, scores = np.asarray(s["values"]), -np.asarray(s["scores"])
+        marker = "o" if protocol == "paper" else "^"
+        axes[1].scatter(
+            values,
+            scores,
+            s=14,
+            marker=marker,
+            alpha=0.6,
+            color=COLORS[network],
+            label=f"{network}, {protocol} ({s['param']})",
+        )
+    axes[0].set(
+        xlabel="swarm step",
+        ylabel="best hold-out RMSE (per protocol's target units)",
+        title="Swarm convergence",
+        yscale="log",
+    )
+    axes[0].xaxis.get_major_locator().set_params(integer=True)
+    axes[1].set(
+        xlabel="tuned value (learning rate, or alpha for L-BFGS)",
+        ylabel="hold-out RMSE",
+        title="Every particle evaluated",
+        xscale="log",
+        yscale="log",
+    )
+    for ax in axes:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def trial_distributions(trials, path):
+    """Validation RMSE over the trials, per protocol, network and target."""
+    plt = _plt()
+    rows = trials[trials["split"].str.endswith("random")]
+    groups = [(p, n) for p in rows["protocol"].unique() for n in ("QANN", "CANN")]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    for j, t in enumerate(TARGETS):
+        ax = axes[j]
+        data = [
+            rows[(rows.protocol == p) & (rows.network == n)][f"val_rmse_{t}"].dropna()
+            for p, n in groups
+        ]
+        ax.boxplot(data, showmeans=True)
+        ax.set_xticks(range(1, len(groups) + 1), [f"{n}\n{p}" for p, n in groups])
+        floor = rows[f"mean_val_rmse_{t}"].mean()
+        ax.axhline(floor, color="tab:red", ls="--", label="mean predictor")
+        ax.set(
+            ylabel=f"validation RMSE [{UNITS[t]}]",
+            title=f"{t}: {rows.trial.nunique()} trials, randomised splits",
+            yscale="log",
+        )
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def noise_sweep(trials, path):
+    """Validation RMSE against sensor noise: networks and least squares."""
+    plt = _plt()
+    rows = trials[trials["split"] == "noise"]
+    levels = sorted(rows["noise_mm"].unique())
+    x = np.arange(len(levels))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for j, t in enumerate(TARGETS):
+        ax = axes[j]
+        for network in ("QANN", "CANN", "LS"):
+            sub = rows[rows.network == network].groupby("noise_mm")[f"val_rmse_{t}"]
+            mean, sd = sub.mean().reindex(levels), sub.std().reindex(levels)
+            ax.errorbar(
+                x,
+                mean,
+                yerr=sd,
+                marker="o",
+                capsize=3,
+                color=COLORS[network],
+                label="least squares" if network == "LS" else network,
+            )
+        floor = rows[f"mean_val_rmse_{t}"].mean()
+        ax.axhline(floor, color="tab:red", ls="--", label="mean predictor")
+        ax.set_xticks(x, [f"{v:g}" for v in levels])
+        ax.set(
+            xlabel="position noise sd [mm]",
+            ylabel=f"validation RMSE [{UNITS[t]}]",
+            title=f"{t}: sensor-noise sweep",
+            yscale="log",
+        )
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

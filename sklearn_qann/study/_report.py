@@ -1,0 +1,275 @@
+"""The study's tables beside the paper's numbers, as report.md and report.html.
+
+The report is a list of blocks (headings, paragraphs, tables, figures)
+rendered twice: to Markdown with the figures beside it, and to one
+self-contained HTML file with the figures embedded.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import os
+
+import numpy as np
+import pandas as pd
+
+from ..networks import PAPER_LEARNING_RATES
+from ._statistics import paired_comparison, verdict
+from ._trials import TARGETS, UNITS, epoch_checkpoints
+
+#: The paper's published numbers (PAPER_NOTES.md: Table 4 and Section 3.3):
+#: training RMSE by epoch, and validation RMSE.
+PAPER_TABLE4 = {
+    ("QANN", "mass"): {"train": {1: 4.30, 2000: 0.031, 5000: 0.0028}, "val": 0.003},
+    ("QANN", "inertia"): {"train": {1: 0.038, 1000: 0.025, 5000: 0.013}, "val": 0.0195},
+    ("CANN", "mass"): {"train": {1: 11.70, 2000: 0.041, 5000: 0.0031}, "val": 0.003},
+    ("CANN", "inertia"): {"train": {1: 3.8, 1000: 0.71, 5000: 0.18}, "val": 0.125},
+}
+ARCHITECTURE = {
+    "QANN": "20-20-2, Q-ReLU hidden, Q-Linear output",
+    "CANN": "20-20-2, ReLU hidden, linear output",
+}
+
+
+def _fmt(v):
+    if isinstance(v, (bool, np.bool_)):
+        return str(bool(v))
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return "-" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def _pm(mean, sd):
+    return f"{_fmt(mean)} ± {_fmt(sd)}"
+
+
+# --------------------------------------------------------------------- tables
+
+
+def table3(searches):
+    rows = []
+    for (protocol, network), s in searches.items():
+        paper = (
+            PAPER_LEARNING_RATES[network]
+            if s["param"] == "learning_rate_init"
+            else math.nan
+        )
+        rows.append(
+            {
+                "network": network,
+                "protocol": protocol,
+                "architecture": ARCHITECTURE[network],
+                "tuned": s["param"],
+                "value found": s["best_value"],
+                "paper's value": paper if protocol == "paper" else math.nan,
+                "best hold-out RMSE": -s["best_score"],
+                "candidates": len(s["scores"]),
+                "diverged / collapsed": f"{s['n_diverged']} / {s['n_collapsed']}",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def table4(trials, protocol, epochs):
+    rows = trials[(trials.split.str.endswith("random")) & (trials.protocol == protocol)]
+    out = []
+    for network in ("QANN", "CANN"):
+        sub = rows[rows.network == network]
+        for t in TARGETS:
+            paper = PAPER_TABLE4[(network, t)]
+            row = {"network": network, "target": f"{t} [{UNITS[t]}]"}
+            for e in epoch_checkpoints(epochs):
+                row[f"train, epoch {e}"] = sub[f"train_rmse_{t}_epoch_{e}"].mean()
+            row["validation (mean ± sd)"] = _pm(
+                sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
+            )
+            row["paper: train (epoch: RMSE)"] = ", ".join(
+                f"{e}: {v:g}" for e, v in paper["train"].items()
+            )
+            row["paper: validation"] = paper["val"]
+            row["mean predictor (validation)"] = sub[f"mean_val_rmse_{t}"].mean()
+            out.append(row)
+    return pd.DataFrame(out)
+
+
+def comparisons(trials, settings):
+    """Paired QANN - CANN validation RMSE per split, protocol and target."""
+    out = []
+    for split in trials.split.unique():
+        if split == "noise":
+            continue
+        rows = trials[trials.split == split]
+        randomised = split.endswith("random")
+        for protocol in rows.protocol.unique():
+            sub = rows[rows.protocol == protocol]
+            q = sub[sub.network == "QANN"].set_index("trial")
+            c = sub[sub.network == "CANN"].set_index("trial")
+            trials_ = q.index.intersection(c.index)
+            for t in TARGETS:
+                res = paired_comparison(
+                    q.loc[trials_, f"val_rmse_{t}"],
+                    c.loc[trials_, f"val_rmse_{t}"],
+                    n_train=settings["n_train"] if randomised else None,
+                    n_test=settings["n_val"] if randomised else None,
+                )
+                res.update(split=split, protocol=protocol, target=t)
+                res["floor"] = float(sub[f"mean_val_rmse_{t}"].mean())
+                res["verdict"] = verdict(
+                    res,
+                    floor=res["floor"],
+                    target=f"validation {t} RMSE",
+                    unit=UNITS[t],
+                    context=f"{protocol} protocol, {split} split",
+                )
+                out.append(res)
+    return out
+
+
+def comparison_table(comps):
+    return pd.DataFrame(
+        [
+            {
+                "split": c["split"],
+                "protocol": c["protocol"],
+                "target": c["target"],
+                "QANN": _pm(c["mean_a"], c["sd_a"]),
+                "CANN": _pm(c["mean_b"], c["sd_b"]),
+                "QANN - CANN": c["mean_diff"],
+                "%": c["pct_diff"],
+                "95 % CI": f"[{_fmt(c['ci_low'])}, {_fmt(c['ci_high'])}]",
+                "test": c["test"],
+                "p": c["p"],
+                "Wilcoxon p": c["wilcoxon_p"],
+                "QANN wins": f"{c['wins_a']}/{c['n']}",
+                "mean predictor": c["floor"],
+            }
+            for c in comps
+        ]
+    )
+
+
+def health_table(trials):
+    rows = trials[trials.network != "LS"]
+    out = []
+    for (split, protocol, network, noise), sub in rows.groupby(
+        ["split", "protocol", "network", "noise_mm"], sort=False
+    ):
+        out.append(
+            {
+                "split": split,
+                "protocol": protocol,
+                "network": network,
+                "noise [mm]": noise,
+                "trials": len(sub),
+                "diverged": int(sub["diverged"].fillna(False).astype(bool).sum()),
+                "collapsed mass": int(
+                    sub["collapsed_mass"].fillna(False).astype(bool).sum()
+                ),
+                "collapsed inertia": int(
+                    sub["collapsed_inertia"].fillna(False).astype(bool).sum()
+                ),
+                "failed": int((sub["error"].fillna("") != "").sum()),
+            }
+        )
+    return pd.DataFrame(out)
+
+
+def convergence_table(trials):
+    rows = trials[trials.split.str.endswith("random")]
+    out = []
+    for (protocol, network), sub in rows.groupby(["protocol", "network"], sort=False):
+        row = {"protocol": protocol, "network": network}
+        for t in TARGETS:
+            e = sub[f"epochs_to_r2_99_{t}"]
+            row[f"{t}: reached"] = f"{int(e.notna().sum())}/{len(e)}"
+            row[f"{t}: median epochs"] = e.median()
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def noise_table(trials):
+    rows = trials[trials.split == "noise"]
+    out = []
+    for (noise, network), sub in rows.groupby(["noise_mm", "network"]):
+        row = {
+            "noise [mm]": noise,
+            "method": "least squares" if network == "LS" else network,
+        }
+        for t in TARGETS:
+            row[f"validation {t} [{UNITS[t]}]"] = _pm(
+                sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
+            )
+        out.append(row)
+    df = pd.DataFrame(out)
+    order = {"QANN": 0, "CANN": 1, "least squares": 2}
+    return df.sort_values(
+        ["noise [mm]", "method"],
+        key=lambda s: s.map(order) if s.name == "method" else s,
+    )
+
+
+# --------------------------------------------------------------------- render
+
+
+def to_markdown(blocks):
+    lines = []
+    for kind, *content in blocks:
+        if kind == "h":
+            level, text = content
+            lines += ["#" * level + " " + text, ""]
+        elif kind == "p":
+            lines += [content[0], ""]
+        elif kind == "list":
+            lines += [f"- {item}" for item in content[0]] + [""]
+        elif kind == "table":
+            df = content[0]
+            lines.append("| " + " | ".join(map(str, df.columns)) + " |")
+            lines.append("|" + "---|" * len(df.columns))
+            for row in df.itertuples(index=False):
+                lines.append("| " + " | ".join(_fmt(v) for v in row) + " |")
+            lines.append("")
+        elif kind == "fig":
+            rel, caption = content
+            lines += [f"![{caption}]({rel})", "", f"*{caption}*", ""]
+    return "\n".join(lines)
+
+
+_CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;
+padding:0 1em;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:90%}
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f3f3f3}
+img{max-width:100%}figcaption{font-style:italic;margin-bottom:2em}"""
+
+
+def to_html(blocks, folder, title):
+    parts = [
+        "<!DOCTYPE html>",
+        f'<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>',
+        f"<style>{_CSS}</style></head><body>",
+    ]
+    for kind, *content in blocks:
+        if kind == "h":
+            level, text = content
+            parts.append(f"<h{level}>{html.escape(text)}</h{level}>")
+        elif kind == "p":
+            parts.append(f"<p>{html.escape(content[0])}</p>")
+        elif kind == "list":
+            items = "".join(f"<li>{html.escape(i)}</li>" for i in content[0])
+            parts.append(f"<ul>{items}</ul>")
+        elif kind == "table":
+            df = content[0].map(_fmt) if hasattr(content[0], "map") else content[0]
+            parts.append(df.to_html(index=False, border=0, escape=True))
+        elif kind == "fig":
+            rel, caption = content
+            with open(os.path.join(folder, rel), "rb") as f:
+                data = base64.b64encode(f.read()).decode("ascii")
+            parts.append(
+                f'<figure><img alt="{html.escape(caption)}" '
+                f'src="data:image/png;base64,{data}">'
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+            )
+    parts.append("</body></html>")
+    return "\n".join(parts)

@@ -1,0 +1,47 @@
+"""Study presets and the validation of their settings."""
+
+import pytest
+
+from sklearn_qann.study import PRESETS, StudyError
+from sklearn_qann.study._config import make_settings
+
+
+def test_presets_hold_the_papers_settings_and_a_quick_one():
+    paper = make_settings("paper")
+    assert (paper["n_train"], paper["n_val"], paper["n_trials"]) == (1000, 100, 100)
+    assert (paper["n_particles"], paper["n_iterations"], paper["epochs"]) == (
+        50,
+        100,
+        5000,
+    )
+    quick = make_settings()
+    assert quick["preset"] == "quick" and quick["n_trials"] >= 10
+    assert quick["noise_mm"] == [0.0, 0.1, 1.0, 5.0]
+    assert quick["protocols"] == ["paper", "standardised"]
+    assert set(PRESETS) == {"quick", "paper"}
+
+
+def test_overrides_and_normalisation():
+    s = make_settings(n_trials=2, noise_mm=[5, 0, 5], protocols="standardised", seed=3)
+    assert s["n_trials"] == 2 and s["noise_trials"] == 2
+    assert s["noise_mm"] == [0.0, 5.0]
+    assert s["protocols"] == ["standardised"] and s["seed"] == 3
+    assert make_settings(protocols="both")["protocols"] == ["paper", "standardised"]
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"preset": "huge"}, r"preset must be one of \['paper', 'quick'\], got 'huge'"),
+        ({"n_trials": 0}, r"n_trials must be >= 1, got 0"),
+        ({"epochs": 2.5}, r"epochs must be an integer >= 1, got 2.5"),
+        ({"noise_mm": [-1.0]}, r"noise must be finite and >= 0 \(mm\), got -1.0"),
+        ({"noise_mm": []}, r"noise needs at least one level"),
+        ({"protocols": "raw"}, r"protocol must be one of .* got 'raw'"),
+        ({"seed": -2}, r"seed must be an integer >= 0, got -2"),
+        ({"bogus": 1}, r"unknown study setting 'bogus'"),
+    ],
+)
+def test_bad_settings_name_the_setting_and_value(kwargs, match):
+    with pytest.raises(StudyError, match=match):
+        make_settings(**kwargs)
