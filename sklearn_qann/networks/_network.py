@@ -114,8 +114,27 @@ def forward(network, coefs, intercepts, X, *, with_derivatives=False):
     return outputs
 
 
+#: Samples per block of a pass over a large 2-D ``X``: beyond this many
+#: samples, predictions and the full-batch loss and gradient are computed
+#: block by block, so memory holds one block's activations (about
+#: ``SAMPLE_BLOCK * sum(layer_sizes) * 8`` bytes per array), never the whole
+#: data set's.
+SAMPLE_BLOCK = 65536
+
+
+def _blocks(n_samples):
+    return range(0, n_samples, SAMPLE_BLOCK)
+
+
 def predict(network, coefs, intercepts, X):
     """Network output for ``X``: shape ``(..., n_samples, n_outputs)``."""
+    if X.ndim == 2 and X.shape[0] > SAMPLE_BLOCK:
+        return np.concatenate(
+            [
+                forward(network, coefs, intercepts, X[i : i + SAMPLE_BLOCK])[-1]
+                for i in _blocks(X.shape[0])
+            ]
+        )
     return forward(network, coefs, intercepts, X)[-1]
 
 
@@ -144,7 +163,50 @@ def loss_and_gradients(
     coef_grads, intercept_grads : list of ndarray
     rmse : ndarray of shape (..., n_outputs)
         Root (weighted) mean squared error of each output, before the update.
+
+    Notes
+    -----
+    A 2-D ``X`` of more than :data:`SAMPLE_BLOCK` samples is processed block
+    by block: the weighted sums of the blocks' losses and gradients are the
+    full batch's (equal up to rounding), in memory of one block.
     """
+    if X.ndim == 2 and X.shape[-2] > SAMPLE_BLOCK:
+        return _blocked_loss_and_gradients(
+            network, coefs, intercepts, X, Y, sample_weight, alpha
+        )
+    return _loss_and_gradients(network, coefs, intercepts, X, Y, sample_weight, alpha)
+
+
+def _blocked_loss_and_gradients(network, coefs, intercepts, X, Y, sample_weight, alpha):
+    w_total = _weight_sum(sample_weight, X.shape[0])
+    loss, sq = 0.0, 0.0
+    coef_grads = [np.zeros_like(c) for c in coefs]
+    intercept_grads = [np.zeros_like(b) for b in intercepts]
+    for i in _blocks(X.shape[0]):
+        block = slice(i, i + SAMPLE_BLOCK)
+        sw = None if sample_weight is None else sample_weight[block]
+        # Unpenalised per block; the penalty is added once below.
+        lb, cgb, igb, rmse = _loss_and_gradients(
+            network, coefs, intercepts, X[block], Y[block], sw, 0.0
+        )
+        w = _weight_sum(sw, X[block].shape[0])
+        loss = loss + lb * w
+        sq = sq + rmse * rmse * w
+        for g, gb in zip(coef_grads + intercept_grads, cgb + igb):
+            g += gb * w
+    loss = loss / w_total
+    for g in coef_grads + intercept_grads:
+        g /= w_total
+    alpha = np.asarray(alpha)
+    if alpha.ndim or alpha != 0:
+        penalty = sum((W * W).sum(axis=(-2, -1)) for W in coefs)
+        loss = loss + 0.5 * alpha * penalty / w_total
+        for g, W in zip(coef_grads, coefs):
+            g += (alpha[..., None, None] / w_total) * W
+    return loss, coef_grads, intercept_grads, np.sqrt(sq / w_total)
+
+
+def _loss_and_gradients(network, coefs, intercepts, X, Y, sample_weight, alpha):
     outputs, derivatives = forward(network, coefs, intercepts, X, with_derivatives=True)
     n_samples = X.shape[-2]
     n_outputs = outputs[-1].shape[-1]

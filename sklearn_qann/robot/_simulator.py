@@ -23,6 +23,7 @@ from functools import lru_cache
 from numbers import Integral, Real
 
 import numpy as np
+from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils import check_array, check_random_state
 from sklearn.utils._param_validation import Interval
@@ -181,8 +182,8 @@ def _reference_tables(path, dt, n_checkpoints):
 _REF_KEYS = ("X", "Y", "cos", "sin", "speed", "curvature", "yaw_rate")
 
 
-def _integrate(mass, inertia, path, params, controller, dt, n_checkpoints, full=True):
-    """Run the batch; return (n_steps, reference, states (n_t, 6 or 2, n))."""
+def _integrate(mass, inertia, path, params, controller, dt, n_checkpoints, observe):
+    """Run the batch, calling ``observe(k, y)`` at every grid point k = 0..N."""
     n_steps, ref = _reference_tables(path, dt, n_checkpoints)
     # Python floats per stage time: the reference costs nothing inside the loop.
     stage_refs = list(zip(*(ref[k].tolist() for k in _REF_KEYS)))
@@ -190,31 +191,88 @@ def _integrate(mass, inertia, path, params, controller, dt, n_checkpoints, full=
     y0 = np.zeros((N_STATE, n))
     y0[0], y0[1], y0[2] = ref["X"][0], ref["Y"][0], ref["psi"][0]
     y0[3], y0[5] = ref["speed"][0], ref["yaw_rate"][0]
-    rows = N_STATE if full else 2  # the features need the positions only
-    states = np.empty((n_steps + 1, rows, n))
-
-    def observe(k, y):
-        states[k] = y[:rows]
 
     def rhs(j, y):
         trig = np.cos(y[2]), np.sin(y[2])  # shared by controller and plant
         control = controller(stage_refs[j], y, params, trig)
         return plant_rhs(j, y, control, mass, inertia, params, trig)
 
-    # A robot that loses the path may overflow; it is detected and reported below.
+    # A robot that loses the path may overflow; it is detected and reported.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        rk4_batch(rhs, y0, n_steps, dt, observe)
-    return n_steps, ref, states
+        rk4_batch(rhs, y0, n_steps, dt, observe(n_steps, ref))
+    return n_steps, ref
 
 
-def _check_divergence(mass, inertia, err2, max_tracking_error):
-    with np.errstate(invalid="ignore"):
-        worst = np.max(err2, axis=0)
+class _ErrorWindows:
+    """Per-window sums of the squared measured position error, step by step.
+
+    One running sum per window and robot, added to in time order: the
+    features need no trajectory in memory, and each robot's arithmetic is
+    the same whatever batch it is simulated in (no reductions across robots
+    or over an array axis whose summation order depends on the layout).
+    """
+
+    def __init__(self, n_steps, ref, n_checkpoints, n, noise):
+        self.xd, self.yd = ref["X"][::2].tolist(), ref["Y"][::2].tolist()
+        self.per_window = n_steps // n_checkpoints
+        self.sums = np.zeros((n_checkpoints, n))
+        self.worst = np.zeros(n)  # largest true squared error, NaN if lost
+        self.noise = noise  # (n_t, 2, n) or None
+
+    def add(self, k, x, y):
+        with np.errstate(over="ignore", invalid="ignore"):
+            ex, ey = self.xd[k] - x, self.yd[k] - y
+            self.worst = np.maximum(self.worst, ex * ex + ey * ey)
+            if self.noise is not None:
+                ex = self.xd[k] - (x + self.noise[k, 0])
+                ey = self.yd[k] - (y + self.noise[k, 1])
+            if k:  # sample 0 (t = 0) is in no window
+                self.sums[(k - 1) // self.per_window] += ex * ex + ey * ey
+
+    def features(self, cumulative):
+        windows = self.sums / self.per_window
+        if cumulative:
+            windows = (
+                np.cumsum(windows, axis=0) / np.arange(1, windows.shape[0] + 1)[:, None]
+            )
+        return np.sqrt(windows).T
+
+
+def _noise_entropy(random_state):
+    """The integer that seeds every robot's noise stream for one call."""
+    if isinstance(random_state, Integral) and not isinstance(random_state, bool):
+        return int(random_state)
+    # None or a RandomState: one draw per call.
+    return int(check_random_state(random_state).randint(np.iinfo(np.int32).max))
+
+
+def _robot_noise(entropy, mass, inertia, n_t, noise_std, heading_noise_std=0.0):
+    """Each robot's measurement noise from its own stream.
+
+    Robot i's stream is seeded by ``SeedSequence([entropy, bits(mass_i),
+    bits(inertia_i)])`` (the float64 bit patterns): its noise depends on the
+    seed and on its own parameters only, never on the table, the batch or
+    the chunk it is simulated in. Position noise is drawn first, then the
+    heading noise, so features and logs agree for a seed.
+    """
+    n = mass.shape[0]
+    bits = np.column_stack([mass, inertia]).astype(np.float64).view(np.uint64)
+    xy = np.empty((n_t, 2, n))
+    psi = np.empty((n_t, n)) if heading_noise_std > 0 else None
+    for i in range(n):
+        rng = np.random.default_rng([entropy, int(bits[i, 0]), int(bits[i, 1])])
+        xy[:, :, i] = noise_std * rng.standard_normal((n_t, 2))
+        if psi is not None:
+            psi[:, i] = heading_noise_std * rng.standard_normal(n_t)
+    return xy, psi
+
+
+def _check_divergence(mass, inertia, worst, max_tracking_error, offset=0):
     lost = np.flatnonzero(~(worst <= max_tracking_error**2))  # NaN counts as lost
     if lost.size:
         pairs = [(float(mass[i]), float(inertia[i])) for i in lost[:10]]
         raise ValueError(
-            f"Robot(s) in row(s) {_rows(lost)} lost the path (position error above "
+            f"Robot(s) in row(s) {_rows(lost + offset)} lost the path (position error above "
             f"max_tracking_error={max_tracking_error} m or a non-finite state); "
             f"their (mass, inertia): {pairs}. Use parameters inside the scenario's "
             "design ranges, a gentler path, other controller gains, or a smaller "
@@ -222,16 +280,47 @@ def _check_divergence(mass, inertia, err2, max_tracking_error):
         )
 
 
-def _rmse_profile(err2, n_checkpoints, cumulative):
-    # err2: (n_t, n_robots) squared error norms; sample 0 (t=0) is excluded.
-    n_t, n = err2.shape
-    windows = err2[1:].reshape(n_checkpoints, -1, n).mean(axis=1)
-    if cumulative:
-        windows = np.cumsum(windows, axis=0) / np.arange(1, n_checkpoints + 1)[:, None]
-    return np.sqrt(windows).T
+def _features_chunk(
+    mass,
+    inertia,
+    offset,
+    *,
+    path,
+    params,
+    controller,
+    dt,
+    n_checkpoints,
+    cumulative,
+    noise_std,
+    entropy,
+    max_tracking_error,
+):
+    """The features of one chunk of robots, in memory O(chunk), not O(trajectory)."""
+    n_steps, _ = _reference_tables(path, dt, n_checkpoints)
+    noise = None
+    if noise_std > 0:
+        noise, _ = _robot_noise(entropy, mass, inertia, n_steps + 1, noise_std)
+    acc = {}
+
+    def observe(n_steps, ref):
+        acc["w"] = windows = _ErrorWindows(
+            n_steps, ref, n_checkpoints, len(mass), noise
+        )
+        return lambda k, y: windows.add(k, y[0], y[1])
+
+    _integrate(mass, inertia, path, params, controller, dt, n_checkpoints, observe)
+    _check_divergence(mass, inertia, acc["w"].worst, max_tracking_error, offset)
+    return acc["w"].features(cumulative)
 
 
-def _run(
+def _defaults(path, params, controller):
+    path = _cached_default_path() if path is None else path
+    params = RobotParams() if params is None else params
+    controller = PDController() if controller is None else controller
+    return path, params, controller
+
+
+def _run_full(
     mass,
     inertia,
     *,
@@ -245,40 +334,49 @@ def _run(
     heading_noise_std,
     random_state,
     max_tracking_error,
-    full,
 ):
     mass, inertia = _check_robot_parameters(mass, inertia)
-    path = _cached_default_path() if path is None else path
-    params = RobotParams() if params is None else params
-    controller = PDController() if controller is None else controller
-    n_steps, ref, states = _integrate(
-        mass, inertia, path, params, controller, dt, n_checkpoints, full
-    )
-    xd, yd = ref["X"][::2], ref["Y"][::2]
-    with np.errstate(over="ignore", invalid="ignore"):  # lost robots: reported next
-        err_true2 = (xd[:, None] - states[:, 0]) ** 2 + (
-            yd[:, None] - states[:, 1]
-        ) ** 2
-    _check_divergence(mass, inertia, err_true2, max_tracking_error)
+    path, params, controller = _defaults(path, params, controller)
+    n = mass.shape[0]
+    steps = []
 
-    n_t, n = n_steps + 1, mass.shape[0]
-    rng = check_random_state(random_state)
+    def observe(n_steps, ref):
+        return lambda k, y: steps.append(y.copy())
+
+    n_steps, ref = _integrate(
+        mass, inertia, path, params, controller, dt, n_checkpoints, observe
+    )
+    states = np.stack(steps)  # (n_t, 6, n)
+    n_t = n_steps + 1
     if heading_noise_std is None:
         # Two position markers on the axles, each with noise_std.
         heading_noise_std = np.sqrt(2.0) * noise_std / params.wheelbase
+    noise_xy = noise_psi = None
+    if noise_std > 0 or heading_noise_std > 0:
+        noise_xy, noise_psi = _robot_noise(
+            _noise_entropy(random_state),
+            mass,
+            inertia,
+            n_t,
+            noise_std,
+            heading_noise_std,
+        )
+    # The same step-by-step accumulation as transform: identical features.
+    windows = _ErrorWindows(n_steps, ref, n_checkpoints, n, noise_xy)
+    for k in range(n_t):
+        windows.add(k, states[k, 0], states[k, 1])
+    _check_divergence(mass, inertia, windows.worst, max_tracking_error)
+    features = windows.features(cumulative)
+
+    xd, yd = ref["X"][::2], ref["Y"][::2]
     measured_xy = states[:, :2].copy()
-    if noise_std > 0:
-        # Position noise first, so simulate() and transform() agree for a seed.
-        measured_xy += noise_std * rng.standard_normal((n_t, 2, n))
+    if noise_xy is not None:
+        measured_xy += noise_xy
     ex = xd[:, None] - measured_xy[:, 0]
     ey = yd[:, None] - measured_xy[:, 1]
-    features = _rmse_profile(ex * ex + ey * ey, n_checkpoints, cumulative)
-    if not full:
-        return features
-
     measured_psi = states[:, 2].copy()
-    if heading_noise_std > 0:
-        measured_psi += heading_noise_std * rng.standard_normal((n_t, n))
+    if noise_psi is not None:
+        measured_psi += noise_psi
     grid = {k: v[::2][:, None] for k, v in ref.items()}
     st = np.moveaxis(states, 1, 0)  # (6, n_t, n)
     control = controller(tuple(grid[k] for k in _REF_KEYS), st, params)
@@ -386,7 +484,7 @@ def simulate(
     True
     """
     _check_args(dt, n_checkpoints, noise_std, max_tracking_error, heading_noise_std)
-    return _run(
+    return _run_full(
         mass,
         inertia,
         path=path,
@@ -399,7 +497,6 @@ def simulate(
         heading_noise_std=heading_noise_std,
         random_state=random_state,
         max_tracking_error=max_tracking_error,
-        full=True,
     )
 
 
@@ -441,8 +538,22 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         Position measurement noise in m.
     random_state : int, RandomState instance or None, default=None
         Seeds the noise; with an int every ``transform`` call is repeatable.
+        Each robot draws its noise from its own stream, seeded by this seed
+        and the robot's own (mass, inertia): a robot gets the same noise in
+        any table, fold, chunk or worker (two robots with equal parameters
+        get equal noise). A RandomState or None gives one draw per call.
     max_tracking_error : float, default=1.0
         Position error in m beyond which a robot counts as lost (error).
+    chunk_size : int or None, default=4000
+        Robots simulated together. Memory is O(chunk_size), never the
+        trajectories: each window's squared error is summed as the
+        integration goes (about 19 MB of noise per 1000 robots when
+        ``noise_std > 0``, a few MB otherwise). None: one chunk. The features
+        do not depend on it, to the bit.
+    n_jobs : int or None, default=None
+        Chunks simulated in parallel through joblib; under
+        ``joblib.parallel_config(backend="dask")`` they run on a
+        dask.distributed cluster. The features do not depend on it.
 
     Attributes
     ----------
@@ -495,6 +606,8 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         "noise_std": [Interval(Real, 0, None, closed="left")],
         "random_state": ["random_state"],
         "max_tracking_error": [Interval(Real, 0, None, closed="neither")],
+        "chunk_size": [Interval(Integral, 1, None, closed="left"), None],
+        "n_jobs": [Integral, None],
     }
 
     def __init__(
@@ -509,6 +622,8 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         noise_std=0.0,
         random_state=None,
         max_tracking_error=1.0,
+        chunk_size=4000,
+        n_jobs=None,
     ):
         self.path = path
         self.params = params
@@ -519,6 +634,8 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         self.noise_std = noise_std
         self.random_state = random_state
         self.max_tracking_error = max_tracking_error
+        self.chunk_size = chunk_size
+        self.n_jobs = n_jobs
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -591,21 +708,33 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         """
         self._validate_params()
         mass, inertia = self._validate_X(X, reset=False)
-        return _run(
-            mass,
-            inertia,
-            path=self.path,
-            params=self.params,
-            controller=self.controller,
-            dt=self.dt,
-            n_checkpoints=self.n_checkpoints,
-            cumulative=self.cumulative,
-            noise_std=self.noise_std,
-            heading_noise_std=None,
-            random_state=self.random_state,
-            max_tracking_error=self.max_tracking_error,
-            full=False,
+        _check_robot_parameters(mass, inertia)
+        path, params, controller = _defaults(self.path, self.params, self.controller)
+        n = mass.shape[0]
+        size = n if self.chunk_size is None else self.chunk_size
+        starts = range(0, n, max(size, 1)) if n else []
+        task = delayed(_features_chunk)
+        entropy = _noise_entropy(self.random_state)  # once: one stream per robot
+        chunks = Parallel(n_jobs=self.n_jobs)(
+            task(
+                mass[i : i + size],
+                inertia[i : i + size],
+                i,
+                path=path,
+                params=params,
+                controller=controller,
+                dt=self.dt,
+                n_checkpoints=self.n_checkpoints,
+                cumulative=self.cumulative,
+                noise_std=self.noise_std,
+                entropy=entropy,
+                max_tracking_error=self.max_tracking_error,
+            )
+            for i in starts
         )
+        if not chunks:
+            return np.empty((0, self.n_checkpoints))
+        return np.vstack(chunks)
 
     def get_feature_names_out(self, input_features=None):
         """Output column names ``rmse_00``, ``rmse_01``, ...

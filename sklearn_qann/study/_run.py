@@ -329,7 +329,7 @@ def run_study(
     )
     try:
         with backend:
-            data = plan_data(settings)
+            data = plan_data(settings, n_jobs=n_jobs)
             searches = _searches_done(
                 settings, data, store, work, n_jobs, progress, echo
             )

@@ -77,7 +77,7 @@ def least_squares_window(noise_mm):
     return 81, 5
 
 
-def plan_data(settings):
+def plan_data(settings, n_jobs=None):
     """The robots of every kind of trial, and their noise-free features.
 
     Returns a dict with ``"tuning"`` (the robots the swarm tunes on, drawn
@@ -99,7 +99,8 @@ def plan_data(settings):
     )
     F_grid, F_grid_val, grid, grid_val = make_paper_splits("50/21")
     with threadpool_limits(1):
-        F_pool = CarLikeRobotSimulator().transform(pool)
+        # In chunks on n_jobs workers (a dask cluster under --scheduler).
+        F_pool = CarLikeRobotSimulator(n_jobs=n_jobs).transform(pool)
     return {
         "tuning": draw_robots(n_train, seed_of(seed, "tuning")),
         "pool": (pool, F_pool),

@@ -23,7 +23,7 @@ from sklearn_qann.robot import (
     simulate,
 )
 from sklearn_qann.robot._dynamics import plant_rhs
-from sklearn_qann.robot._simulator import _reference_tables, _rmse_profile
+from sklearn_qann.robot._simulator import _reference_tables
 
 SHORT = Path([Line(1.0), Arc(0.8, np.pi / 2, speed=1.5), Line(1.0)], speed=1.0)
 GRID = np.array([[5.0, 0.1], [5.0, 0.25], [20.0, 0.1], [20.0, 0.25], [12.5, 0.175]])
@@ -39,8 +39,9 @@ def test_api_contracts_on_valid_data():
     assert sim.n_features_in_ == 2
     # idempotent, order and subset invariant, picklable, stateless
     np.testing.assert_array_equal(sim.fit(GRID).transform(GRID), out)
-    np.testing.assert_allclose(sim.transform(GRID[::-1]), out[::-1], rtol=1e-12)
-    np.testing.assert_allclose(sim.transform(GRID[:2]), out[:2], rtol=1e-12)
+    # to the bit: a robot's features do not depend on the rest of the table
+    np.testing.assert_array_equal(sim.transform(GRID[::-1]), out[::-1])
+    np.testing.assert_array_equal(sim.transform(GRID[:2]), out[:2])
     np.testing.assert_array_equal(pickle.loads(pickle.dumps(sim)).transform(GRID), out)
     np.testing.assert_array_equal(
         CarLikeRobotSimulator(path=SHORT).transform(GRID), out
@@ -178,7 +179,7 @@ def _features_by_solve_ivp(mass, inertia, path, params, controller, dt, n_ck=20)
     )
     assert sol.success
     e2 = (ref["X"][::2] - sol.y[0]) ** 2 + (ref["Y"][::2] - sol.y[1]) ** 2
-    return _rmse_profile(e2[:, None], n_ck, False)[0]
+    return np.sqrt(e2[1:].reshape(n_ck, -1).mean(axis=1))
 
 
 def test_rk4_batch_matches_solve_ivp():
