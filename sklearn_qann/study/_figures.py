@@ -86,7 +86,7 @@ def cost_curves(details, protocol, path):
             axes[j].plot(epochs, curve[:, j], color=COLORS[network], label=network)
     for j, t in enumerate(TARGETS):
         axes[j].set(
-            xlabel="epoch (L-BFGS iteration)",
+            xlabel="L-BFGS iteration" if protocol == "standardised" else "epoch",
             ylabel=f"training RMSE [{UNITS[t]}]",
             title=f"{t}: cost per epoch, {protocol} protocol (Fig. 7)",
             yscale="log",
