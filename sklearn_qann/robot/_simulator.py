@@ -182,9 +182,10 @@ def _reference_tables(path, dt, n_checkpoints):
 _REF_KEYS = ("X", "Y", "cos", "sin", "speed", "curvature", "yaw_rate")
 
 
-def _integrate(mass, inertia, path, params, controller, dt, n_checkpoints, observe):
-    """Run the batch, calling ``observe(k, y)`` at every grid point k = 0..N."""
-    n_steps, ref = _reference_tables(path, dt, n_checkpoints)
+def _integrate(mass, inertia, tables, params, controller, dt, observe):
+    """Run the batch on ``tables = _reference_tables(...)``, calling
+    ``observe(k, y)`` at every grid point k = 0..N."""
+    n_steps, ref = tables
     # Python floats per stage time: the reference costs nothing inside the loop.
     stage_refs = list(zip(*(ref[k].tolist() for k in _REF_KEYS)))
     n = mass.shape[0]
@@ -199,8 +200,7 @@ def _integrate(mass, inertia, path, params, controller, dt, n_checkpoints, obser
 
     # A robot that loses the path may overflow; it is detected and reported.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        rk4_batch(rhs, y0, n_steps, dt, observe(n_steps, ref))
-    return n_steps, ref
+        rk4_batch(rhs, y0, n_steps, dt, observe)
 
 
 class _ErrorWindows:
@@ -296,21 +296,22 @@ def _features_chunk(
     max_tracking_error,
 ):
     """The features of one chunk of robots, in memory O(chunk), not O(trajectory)."""
-    n_steps, _ = _reference_tables(path, dt, n_checkpoints)
+    tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
     noise = None
     if noise_std > 0:
         noise, _ = _robot_noise(entropy, mass, inertia, n_steps + 1, noise_std)
-    acc = {}
-
-    def observe(n_steps, ref):
-        acc["w"] = windows = _ErrorWindows(
-            n_steps, ref, n_checkpoints, len(mass), noise
-        )
-        return lambda k, y: windows.add(k, y[0], y[1])
-
-    _integrate(mass, inertia, path, params, controller, dt, n_checkpoints, observe)
-    _check_divergence(mass, inertia, acc["w"].worst, max_tracking_error, offset)
-    return acc["w"].features(cumulative)
+    windows = _ErrorWindows(n_steps, ref, n_checkpoints, len(mass), noise)
+    _integrate(
+        mass,
+        inertia,
+        tables,
+        params,
+        controller,
+        dt,
+        lambda k, y: windows.add(k, y[0], y[1]),
+    )
+    _check_divergence(mass, inertia, windows.worst, max_tracking_error, offset)
+    return windows.features(cumulative)
 
 
 def _defaults(path, params, controller):
@@ -339,12 +340,15 @@ def _run_full(
     path, params, controller = _defaults(path, params, controller)
     n = mass.shape[0]
     steps = []
-
-    def observe(n_steps, ref):
-        return lambda k, y: steps.append(y.copy())
-
-    n_steps, ref = _integrate(
-        mass, inertia, path, params, controller, dt, n_checkpoints, observe
+    tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
+    _integrate(
+        mass,
+        inertia,
+        tables,
+        params,
+        controller,
+        dt,
+        lambda k, y: steps.append(y.copy()),
     )
     states = np.stack(steps)  # (n_t, 6, n)
     n_t = n_steps + 1

@@ -152,17 +152,7 @@ def _search(settings, data, protocol, network, store, work, n_jobs, progress):
     fitted = fitted_network(pipe)
     (param,) = fitted.param_space
     results = fitted.cv_results_
-    cv = pd.DataFrame(
-        {
-            k: (
-                np.ma.filled(v, np.nan)
-                if np.ma.isMaskedArray(v) and v.dtype.kind == "f"
-                else list(v)
-            )
-            for k, v in results.items()
-            if k != "params"
-        }
-    )
+    cv = pd.DataFrame(results).drop(columns="params")
     cv.insert(0, "params", [json.dumps(p) for p in results["params"]])
     record = {
         "key": key,

@@ -25,7 +25,13 @@ _spec.loader.exec_module(bench)
 # 5-10x (docs/networks.md, "Accuracy at the defaults"). Strict: it fails the
 # day the QANN gets there.
 _QANN_DIABETES = pytest.mark.xfail(
-    strict=True, reason="the QANN overfits load_diabetes more than MLPRegressor"
+    strict=True,
+    reason=(
+        "issue 7, open: on load_diabetes the QANN's best-of-3 validation RMSE is "
+        "1.18x MLPRegressor's (it overfits this small noisy set more; no default "
+        "found that fixes it without hurting the robot data, docs/networks.md); "
+        "strict, so the test fails the day the ratio reaches 1.0"
+    ),
 )
 
 
