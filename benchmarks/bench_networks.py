@@ -38,7 +38,7 @@ def estimators(epochs):
             batch_size=1000,
             momentum=0.0,
             learning_rate_init=0.005,
-            shuffle=True,
+            shuffle=False,
             **stop,
         ),
         "CANNRegressor": CANNRegressor(solver="gd", **stop),

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 from numbers import Integral, Real
 
 import numpy as np
-from sklearn.base import BaseEstimator, RegressorMixin, _fit_context
+from joblib import effective_n_jobs
+from sklearn.base import BaseEstimator, RegressorMixin, _fit_context, clone
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.model_selection import train_test_split
 from sklearn.utils import check_random_state
@@ -18,8 +20,10 @@ from sklearn.utils.validation import (
     validate_data,
 )
 
+from . import _fused, _population_cache
 from ._activations import ACTIVATIONS, get_activation
-from ._network import Network, init_params, predict
+from ._network import Network, init_params, loss_and_gradients, predict
+from ._population import train_population
 from ._solvers import (
     TrainConfig,
     TrainHistory,
@@ -80,6 +84,8 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         "epsilon": [Interval(Real, 0, None, closed="neither")],
         "n_iter_no_change": [Interval(Integral, 1, None, closed="left")],
         "max_fun": [Interval(Integral, 1, None, closed="left")],
+        "dtype": [StrOptions({"float32", "float64"}), None],
+        "engine": [StrOptions({"auto", "fused", "numpy"})],
     }
 
     def __init__(
@@ -107,6 +113,8 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         epsilon,
         n_iter_no_change,
         max_fun,
+        dtype,
+        engine,
     ):
         self.hidden_layer_sizes = hidden_layer_sizes
         self.hidden_activation = hidden_activation
@@ -130,6 +138,8 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         self.epsilon = epsilon
         self.n_iter_no_change = n_iter_no_change
         self.max_fun = max_fun
+        self.dtype = dtype
+        self.engine = engine
 
     # ------------------------------------------------------------------ #
     # Fitting
@@ -223,20 +233,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
     def _fit(self, X, y, sample_weight, incremental):
         fitted = hasattr(self, "coefs_")
         reset = not ((incremental or self.warm_start) and fitted)
-        X, y = validate_data(
-            self,
-            X,
-            y,
-            reset=reset,
-            multi_output=True,
-            y_numeric=True,
-            dtype=(np.float64, np.float32),
-        )
-        Y = (y.reshape(-1, 1) if y.ndim == 1 else y).astype(X.dtype, copy=False)
-        if sample_weight is not None:
-            sample_weight = _check_sample_weight(
-                sample_weight, X, dtype=X.dtype, ensure_non_negative=True
-            )
+        X, Y, sample_weight = self._validated(X, y, sample_weight, reset)
         n_samples, n_features = X.shape
         network = self._network_for(n_features, Y.shape[1])
         rng = check_random_state(self.random_state)
@@ -262,6 +259,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         iter_before = history.n_iter
         validation = None
         early_stopping = self.early_stopping and self.solver != "lbfgs"
+        kernel = self._kernel(network, X.dtype)
+        loss_fn = loss_and_gradients if kernel is None else kernel.loss_and_gradients
+        prefit = _population_cache.lookup(self, X, Y, sample_weight) if reset else None
         if early_stopping:
             X, Y, sample_weight, validation = self._validation_split(
                 X, Y, sample_weight, rng
@@ -272,9 +272,13 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         with np.errstate(
             over="ignore", invalid="ignore", divide="ignore", under="ignore"
         ):
-            if self.solver == "lbfgs":
+            if prefit is not None:
+                # Trained with its swarm step's population (PSOSearchCV).
+                coefs[:], intercepts[:], self._history, converged = prefit
+                history = self._history
+            elif self.solver == "lbfgs":
                 converged = run_lbfgs(
-                    network, params, X, Y, sample_weight, config, history
+                    network, params, X, Y, sample_weight, config, history, loss_fn
                 )
             else:
                 if self._optimizer is None or not incremental:
@@ -293,6 +297,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
                     rng,
                     validation=validation,
                     max_epochs=1 if incremental else None,
+                    loss_fn=loss_fn,
                 )
 
         if (
@@ -310,6 +315,178 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         self.collapsed_ = bool(collapse.outputs.any())
         self._warn(converged, incremental, collapse)
         return self
+
+    # ------------------------------------------------------------------ #
+    # Populations: many learning rates (or penalties) trained at once
+    # ------------------------------------------------------------------ #
+
+    def fit_population(self, X, y, candidate_params, *, n_jobs=None):
+        """Fit one clone per parameter set, training them together where possible.
+
+        Equivalent to ``[clone(self).set_params(**p).fit(X, y) for p in
+        candidate_params]``, but the clones that share everything except
+        ``learning_rate_init`` and ``alpha`` train as one population when
+        they use ``solver='gd'`` without early stopping, verbose output or a
+        ``RandomState`` instance, on a network the fused kernels handle (see
+        ``engine``). Their fitted attributes equal the one-at-a-time fits' to
+        rounding.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
+        candidate_params : list of dict
+            Parameters set on each clone.
+        n_jobs : int, default=None
+            Threads training the population (None: 1, -1: all cores).
+
+        Returns
+        -------
+        estimators : list of fitted estimators
+            In the order of ``candidate_params``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from sklearn_qann import QANNRegressor
+        >>> rng = np.random.default_rng(0)
+        >>> X = rng.normal(size=(100, 4)); y = X[:, 0] - X[:, 1] ** 2
+        >>> net = QANNRegressor(max_iter=50, tol=0, random_state=0)
+        >>> fits = net.fit_population(X, y, [{"learning_rate_init": lr}
+        ...                                  for lr in (0.01, 0.1)])
+        >>> [f.n_iter_ for f in fits]
+        [50, 50]
+        """
+        with self.prefit_population(candidate_params, [(X, y)], n_jobs=n_jobs):
+            return [clone(self).set_params(**p).fit(X, y) for p in candidate_params]
+
+    @contextlib.contextmanager
+    def prefit_population(self, candidate_params, datasets, *, n_jobs=None):
+        """Train a population ahead of the clones' ``fit`` calls.
+
+        Inside this context, ``fit`` of a clone of this estimator with one of
+        ``candidate_params`` on one of ``datasets`` returns the fit the
+        population trained (same parameters and the same data to the byte,
+        else it trains as usual). :class:`~sklearn_qann.PSOSearchCV` opens
+        it around each swarm step, for each of its training folds.
+
+        Parameters
+        ----------
+        candidate_params : list of dict
+        datasets : list of (X, y)
+        n_jobs : int, default=None
+            Threads training the population.
+
+        Yields
+        ------
+        n_prefit : int
+            How many (candidate, dataset) fits were trained ahead.
+        """
+        keys = []
+        try:
+            keys = _population_cache.store(
+                self._population_fits(candidate_params, datasets, n_jobs)
+            )
+            yield len(keys)
+        finally:
+            _population_cache.release(keys)
+
+    def supports_population(self):
+        """Whether :meth:`fit_population` trains this configuration as a population.
+
+        True for ``solver='gd'`` without early stopping or verbose output,
+        ``engine`` other than 'numpy' and an integer or None
+        ``random_state`` (the architecture is checked at fit time).
+        """
+        return (
+            self.solver == "gd"
+            and not self.early_stopping
+            and not self.verbose
+            and self.engine != "numpy"
+            and (self.random_state is None or isinstance(self.random_state, Integral))
+        )
+
+    def _population_fits(self, candidate_params, datasets, n_jobs):
+        groups = {}
+        for params in candidate_params:
+            est = clone(self).set_params(**params)
+            if not est.supports_population():
+                continue
+            shared = _population_cache.params_key(
+                clone(est).set_params(learning_rate_init=1.0, alpha=0.0)
+            )
+            groups.setdefault(shared, []).append(est)
+        n_threads = max(1, effective_n_jobs(n_jobs))
+        entries = {}
+        for members in groups.values():
+            lead = members[0]
+            for X, y in datasets:
+                X, Y, _ = lead._validated(X, y, None, reset=True)
+                network = lead._network_for(X.shape[1], Y.shape[1])
+                if not _fused.supports(network):
+                    break
+                inits = [
+                    init_params(network, check_random_state(m.random_state), X.dtype)
+                    for m in members
+                ]
+                with np.errstate(
+                    over="ignore", invalid="ignore", divide="ignore", under="ignore"
+                ):
+                    results = train_population(
+                        network,
+                        inits,
+                        X,
+                        Y,
+                        None,
+                        [float(m.learning_rate_init) for m in members],
+                        [float(m.alpha) for m in members],
+                        lead._config(X.shape[0]),
+                        n_threads=n_threads,
+                    )
+                for m, result in zip(members, results):
+                    entries[_population_cache.key(m, X, Y, None)] = result
+        return entries
+
+    def _validated(self, X, y, sample_weight, reset):
+        """X, Y (2-D) and sample_weight as ``fit`` trains on them."""
+        X, y = validate_data(
+            self,
+            X,
+            y,
+            reset=reset,
+            multi_output=True,
+            y_numeric=True,
+            dtype=(np.float64, np.float32),
+        )
+        X = X.astype(self._compute_dtype(X), copy=False)
+        Y = (y.reshape(-1, 1) if y.ndim == 1 else y).astype(X.dtype, copy=False)
+        if sample_weight is not None:
+            sample_weight = _check_sample_weight(
+                sample_weight, X, dtype=X.dtype, ensure_non_negative=True
+            )
+        return X, Y, sample_weight
+
+    def _compute_dtype(self, X):
+        """float32 or float64: ``dtype`` when set, else X's."""
+        return np.dtype(self.dtype) if self.dtype is not None else X.dtype
+
+    def _kernel(self, network, dtype):
+        """The fused kernel for this network, or None for the plain NumPy one."""
+        if self.engine == "numpy":
+            return None
+        if self.engine == "auto" and not _fused.pays(network):
+            return None
+        if not _fused.supports(network):
+            if self.engine == "fused":
+                raise ValueError(
+                    f"engine='fused' needs one hidden layer and named activations "
+                    f"from {sorted(_fused.CODES)}; got hidden_layer_sizes="
+                    f"{self.hidden_layer_sizes!r}, hidden_activation="
+                    f"{self.hidden_activation!r}, output_activation="
+                    f"{self.output_activation!r}. Use engine='auto' or 'numpy'."
+                )
+            return None
+        return _fused.SingleNetworkKernel(network, dtype)
 
     def _validation_split(self, X, Y, sample_weight, rng):
         n_val = int(np.ceil(self.validation_fraction * X.shape[0]))
@@ -429,6 +606,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         """
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, dtype=(np.float64, np.float32))
+        X = X.astype(self._compute_dtype(X), copy=False)
         coefs = [c.astype(X.dtype, copy=False) for c in self.coefs_]
         intercepts = [b.astype(X.dtype, copy=False) for b in self.intercepts_]
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
@@ -514,6 +692,20 @@ _PARAMS_DOC = """
         Epochs without improvement before stopping.
     max_fun : int, default=15000
         Maximum loss evaluations of 'lbfgs'.
+    dtype : {{'float32', 'float64'}} or None, default=None
+        Precision of training and prediction; None computes in X's dtype
+        (float32 stays float32, everything else becomes float64). float32
+        runs the fused kernels about twice as wide; its results agree with
+        float64 to about 1e-4 relative on standardised data
+        (``docs/performance.md``).
+    engine : {{'auto', 'fused', 'numpy'}}, default='auto'
+        Kernels of the forward and backward passes. 'fused' runs compiled
+        (numba) passes that keep a block of rows in cache, for networks of one
+        hidden layer with named activations; 'numpy' the plain NumPy kernels,
+        the reference the fused ones equal to rounding (about 1e-12 relative
+        in float64); 'auto' the fused ones where they apply and are faster
+        (an activation other than relu and identity). A swarm step's
+        population (:meth:`fit_population`) always trains fused.
 
     Attributes
     ----------
@@ -631,6 +823,8 @@ class QANNRegressor(_BaseQuantumMLP):
         epsilon=1e-8,
         n_iter_no_change=10,
         max_fun=15000,
+        dtype=None,
+        engine="auto",
     ):
         super().__init__(
             hidden_layer_sizes=hidden_layer_sizes,
@@ -655,6 +849,8 @@ class QANNRegressor(_BaseQuantumMLP):
             epsilon=epsilon,
             n_iter_no_change=n_iter_no_change,
             max_fun=max_fun,
+            dtype=dtype,
+            engine=engine,
         )
 
 
@@ -713,6 +909,8 @@ class CANNRegressor(_BaseQuantumMLP):
         epsilon=1e-8,
         n_iter_no_change=10,
         max_fun=15000,
+        dtype=None,
+        engine="auto",
     ):
         super().__init__(
             hidden_layer_sizes=hidden_layer_sizes,
@@ -737,4 +935,6 @@ class CANNRegressor(_BaseQuantumMLP):
             epsilon=epsilon,
             n_iter_no_change=n_iter_no_change,
             max_fun=max_fun,
+            dtype=dtype,
+            engine=engine,
         )

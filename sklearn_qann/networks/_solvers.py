@@ -257,6 +257,7 @@ def run_first_order(
     *,
     validation=None,
     max_epochs=None,
+    loss_fn=loss_and_gradients,
 ):
     """Train in place of ``params`` with a first-order optimiser.
 
@@ -276,6 +277,9 @@ def run_first_order(
         Early stopping data.
     max_epochs : int, default=None
         Epochs to run in this call (``config.max_iter`` when None).
+    loss_fn : callable, default=loss_and_gradients
+        The loss-and-gradient kernel (the fused one of
+        :class:`._fused.SingleNetworkKernel` has the same interface).
 
     Returns
     -------
@@ -299,7 +303,7 @@ def run_first_order(
             else:
                 Xb, Yb = X[idx], Y[idx]
                 swb = None if sample_weight is None else sample_weight[idx]
-            loss, cg, ig, rmse = loss_and_gradients(
+            loss, cg, ig, rmse = loss_fn(
                 network,
                 coefs,
                 intercepts,
@@ -390,7 +394,9 @@ def _relative_progress_stalled(loss_curve, config):
     return before - now <= config.tol * abs(before)
 
 
-def run_lbfgs(network, params, X, Y, sample_weight, config, history):
+def run_lbfgs(
+    network, params, X, Y, sample_weight, config, history, loss_fn=loss_and_gradients
+):
     """Train ``params`` in place with SciPy's L-BFGS-B.
 
     The run stops after ``max_iter`` iterations or ``max_fun`` loss
@@ -415,7 +421,7 @@ def run_lbfgs(network, params, X, Y, sample_weight, config, history):
 
     def fun(theta):
         c, b = unpack(theta, network, dtype)
-        loss, cg, ig, rmse = loss_and_gradients(
+        loss, cg, ig, rmse = loss_fn(
             network, c, b, X, Y, sample_weight=sample_weight, alpha=config.alpha
         )
         loss = float(loss)

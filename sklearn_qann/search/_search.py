@@ -5,11 +5,14 @@ import io
 import numbers
 import os
 import sys
+from contextlib import nullcontext
 
 import numpy as np
+from joblib import parallel_config
 from sklearn.base import is_classifier
 from sklearn.model_selection import check_cv
 from sklearn.model_selection._search import BaseSearchCV
+from sklearn.utils import _safe_indexing
 from sklearn.utils._param_validation import Interval, StrOptions
 from tqdm.auto import tqdm
 
@@ -49,6 +52,7 @@ _NOT_FINGERPRINTED = {
     "n_iterations",
     "patience",
     "tol",
+    "population",
 }
 
 
@@ -157,6 +161,17 @@ class PSOSearchCV(BaseSearchCV):
         from the last finished step, ending with the same results as an
         uninterrupted run. A checkpoint from other arguments is refused.
         Checkpoints are pickles: load only your own.
+    population : bool, default=True
+        Train each swarm step's candidates together when the estimator can:
+        an estimator with a ``prefit_population(candidate_params, datasets,
+        n_jobs=...)`` context manager (the package's networks, with
+        ``solver='gd'``) trains all candidates of a step on each training
+        fold at once, ``n_jobs`` threads wide, and ``evaluate_candidates``
+        then scores those fits on threads. ``cv_results_`` has the same
+        columns and, to rounding, the same scores as with
+        ``population=False``, which fits one candidate at a time as
+        GridSearchCV does. Steps with fit parameters (e.g.
+        ``sample_weight``) always fit one at a time.
 
     Attributes
     ----------
@@ -255,6 +270,7 @@ class PSOSearchCV(BaseSearchCV):
         "tol": [Interval(numbers.Real, 0, None, closed="left")],
         "random_state": ["random_state", np.random.Generator],
         "checkpoint_path": [str, os.PathLike, None],
+        "population": ["boolean"],
     }
 
     def __init__(
@@ -282,6 +298,7 @@ class PSOSearchCV(BaseSearchCV):
         return_train_score=False,
         random_state=None,
         checkpoint_path=None,
+        population=True,
     ):
         super().__init__(
             estimator=estimator,
@@ -307,6 +324,7 @@ class PSOSearchCV(BaseSearchCV):
         self.tol = tol
         self.random_state = random_state
         self.checkpoint_path = checkpoint_path
+        self.population = population
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -345,13 +363,18 @@ class PSOSearchCV(BaseSearchCV):
         # _run_search sees neither the data, which the checkpoint's fingerprint
         # hashes, nor y, from which scikit-learn < 1.8 builds the CV splitter
         # inside fit only: keep them for this fit.
+        population = self._uses_population(params)
         self._pso_run = {
             "restored": None,
             "all": None,
-            "data": {"X": X, "y": y, "params": params},
+            "data": {"X": X, "y": y, "params": params, "population": population},
         }
         try:
-            super().fit(X, y, **params)
+            # BaseSearchCV makes its Parallel before the search starts: the
+            # backend is chosen here. Threads, so that the fits see the
+            # population's prefit results (and restoring one costs little).
+            with parallel_config(backend="threading") if population else nullcontext():
+                super().fit(X, y, **params)
         finally:
             self.__dict__.pop("_pso_run", None)
             if "scorer_" in self.__dict__:
@@ -408,7 +431,8 @@ class PSOSearchCV(BaseSearchCV):
             if k not in _NOT_FINGERPRINTED
         }
         # ``cv`` is among the params, so the folds are fingerprinted with it.
-        return _checkpoint.fingerprint(params, self._pso_run["data"])
+        data = {k: self._pso_run["data"][k] for k in ("X", "y", "params")}
+        return _checkpoint.fingerprint(params, data)
 
     def _save_checkpoint(self):
         run = self._pso_run
@@ -502,6 +526,43 @@ class PSOSearchCV(BaseSearchCV):
             "iteration": [step] * len(candidates),
             "particle": list(range(len(candidates))),
         }
+        with self._population(candidates):
+            return self._evaluate_step(
+                evaluate_candidates, candidates, more, search_ctx
+            )
+
+    def _uses_population(self, params):
+        """Whether this fit trains its steps as populations: the estimator
+        says it can (``supports_population()``) and offers
+        ``prefit_population``, and no fit parameters are routed."""
+        supports = getattr(self.estimator, "supports_population", None)
+        return (
+            self.population
+            and not params
+            and callable(supports)
+            and callable(getattr(self.estimator, "prefit_population", None))
+            and bool(supports())
+        )
+
+    @contextlib.contextmanager
+    def _population(self, candidates):
+        """Train the step's candidates together on every training fold; the
+        ordinary ``evaluate_candidates`` then fits (restores) and scores each
+        clone, on threads, so that the clones see the prefit fits."""
+        data = self._pso_run["data"]
+        if not data["population"]:
+            yield
+            return
+        X, y = data["X"], data["y"]
+        folds = [
+            (_safe_indexing(X, train), None if y is None else _safe_indexing(y, train))
+            # The frozen folds, drawn here on the first step.
+            for train, _ in self._pso_run["frozen"].split(X, y)
+        ]
+        with self.estimator.prefit_population(candidates, folds, n_jobs=self.n_jobs):
+            yield
+
+    def _evaluate_step(self, evaluate_candidates, candidates, more, search_ctx):
         if search_ctx is None:
             return evaluate_candidates(
                 candidates, self._pso_run["frozen"], more_results=more

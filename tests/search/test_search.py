@@ -766,6 +766,7 @@ def test_collapsed_candidates_flagged_at_the_paper_settings():
                 cv=KFold(3),
                 scoring="neg_root_mean_squared_error",
             ).mean()
-            assert score == pytest.approx(ref, rel=1e-12)
+            # The search trains each step as a population: equal to rounding.
+            assert score == pytest.approx(ref, rel=1e-9)
     lrs = np.array([p["learning_rate_init"] for p in res["params"]])
     assert res["collapsed"][lrs > 0.5].all()

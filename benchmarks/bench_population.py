@@ -1,0 +1,148 @@
+"""Issue 9's performance targets, each as a ratio to a baseline of the same run.
+
+1. Single fit: time per full-batch ``gd`` epoch of QANN and CANN (float64 and
+   float32) against ``MLPRegressor(hidden_layer_sizes=(20,), solver="sgd",
+   batch_size=1000, momentum=0, shuffle=False, tol=0)`` on 1000 x 20
+   standardised data (target: at most 0.5x).
+2. Swarm step: one ``PSOSearchCV`` step of 50 QANN candidates x 300 epochs on
+   one 1000 / 100 hold-out split, ``n_jobs=-1``, with the population path
+   and one candidate at a time, against 50 x 300 MLPRegressor epochs
+   (target: at most 0.1x).
+3. Paper scale: the paper's search for one network (50 x 100 x 5000 epochs)
+   extrapolated from a scaled-down run (``--iterations`` steps of
+   ``--epochs`` epochs) with ``tol=0`` (every candidate runs all its epochs,
+   an upper bound); ``--full`` runs the real search instead (target: 20 min).
+4. Memory: peak resident memory of the process after the searches (target:
+   at most 2 GB).
+
+Run::
+
+    python benchmarks/bench_population.py [--repeats 3] [--full]
+"""
+
+import argparse
+import resource
+import time
+import warnings
+
+import numpy as np
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.model_selection import ShuffleSplit
+from sklearn.neural_network import MLPRegressor
+from sklearn.preprocessing import StandardScaler
+
+from sklearn_qann import CANNRegressor, PSOSearchCV, QANNRegressor
+from sklearn_qann.search import Real
+
+
+def make_data(n_samples=1100, n_features=20, seed=0):
+    rng = np.random.default_rng(seed)
+    X = StandardScaler().fit_transform(rng.normal(size=(n_samples, n_features)))
+    Y = np.column_stack([np.sin(X[:, 0]) + X[:, 1] ** 2 / 3, X[:, 2] * X[:, 3]])
+    return X, StandardScaler().fit_transform(Y)
+
+
+def mlp(epochs):
+    return MLPRegressor(
+        hidden_layer_sizes=(20,),
+        solver="sgd",
+        batch_size=1000,
+        momentum=0.0,
+        shuffle=False,
+        learning_rate_init=0.005,
+        max_iter=epochs,
+        tol=0.0,
+        n_iter_no_change=10**9,
+        random_state=0,
+    )
+
+
+def per_epoch(estimator, X, Y):
+    start = time.perf_counter()
+    estimator.fit(X, Y)
+    return (time.perf_counter() - start) / estimator.n_iter_
+
+
+def search(population, epochs, iterations, n_particles=50):
+    return PSOSearchCV(
+        QANNRegressor(max_iter=epochs, tol=0.0, random_state=0),
+        {"learning_rate_init": Real(1e-4, 0.1, prior="log-uniform")},
+        n_particles=n_particles,
+        n_iterations=iterations,
+        cv=ShuffleSplit(1, test_size=100, random_state=0),
+        n_jobs=-1,
+        random_state=0,
+        refit=False,
+        population=population,
+    )
+
+
+def timed_search(population, X, Y, epochs, iterations):
+    start = time.perf_counter()
+    fitted = search(population, epochs, iterations).fit(X, Y)
+    return time.perf_counter() - start, fitted
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--epochs", type=int, default=300)
+    parser.add_argument("--iterations", type=int, default=1)
+    parser.add_argument("--full", action="store_true")
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore", ConvergenceWarning)
+    X, Y = make_data()
+    X1, Y1 = X[:1000], Y[:1000]
+    stop = dict(max_iter=300, tol=0.0, n_iter_no_change=10**9, random_state=0)
+    singles = {
+        "MLPRegressor": lambda: mlp(300),
+        "QANN float64": lambda: QANNRegressor(**stop),
+        "QANN float32": lambda: QANNRegressor(dtype="float32", **stop),
+        "QANN numpy engine": lambda: QANNRegressor(engine="numpy", **stop),
+        "CANN float64": lambda: CANNRegressor(**stop),
+        "CANN fused float32": lambda: CANNRegressor(
+            dtype="float32", engine="fused", **stop
+        ),
+    }
+    for make in singles.values():  # compile and warm up
+        per_epoch(make().set_params(max_iter=3), X1, Y1)
+    best = dict.fromkeys(singles, np.inf)
+    for _ in range(args.repeats):  # interleaved
+        for name, make in singles.items():
+            best[name] = min(best[name], per_epoch(make(), X1, Y1))
+    base = best["MLPRegressor"]
+    print("1. Single fit, 1000 x 20, full-batch epoch (best of", args.repeats, ")")
+    for name, t in best.items():
+        print(f"   {name:<20} {t * 1e6:8.1f} us  {t / base:5.2f}x MLP")
+
+    timed_search(True, X, Y, 5, 1)  # warm-up
+    mlp_step = 50 * args.epochs * base
+    t_pop, fitted = timed_search(True, X, Y, args.epochs, args.iterations)
+    t_one, _ = timed_search(False, X, Y, args.epochs, args.iterations)
+    steps = args.iterations
+    print(
+        f"2. Swarm step, 50 x {args.epochs} epochs, n_jobs=-1 "
+        f"(MLP: 50 x {args.epochs} epochs = {mlp_step:.2f} s)"
+    )
+    print(
+        f"   population      {t_pop / steps:7.2f} s  {t_pop / steps / mlp_step:5.3f}x"
+    )
+    print(
+        f"   one at a time   {t_one / steps:7.2f} s  {t_one / steps / mlp_step:5.3f}x"
+    )
+    per_member_epoch = t_pop / steps / (50 * args.epochs)
+    paper = per_member_epoch * 50 * 100 * 5000
+    paper_one = t_one / steps / (50 * args.epochs) * 50 * 100 * 5000
+    print(
+        f"3. Paper search (50 x 100 x 5000 epochs), extrapolated: population "
+        f"{paper / 60:.1f} min, one at a time {paper_one / 60:.1f} min"
+    )
+    if args.full:
+        t_full, _ = timed_search(True, X, Y, 5000, 100)
+        print(f"   full run: {t_full / 60:.1f} min")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"4. Peak resident memory: {peak:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()

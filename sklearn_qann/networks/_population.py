@@ -1,0 +1,211 @@
+"""Full-batch gradient descent of a population of networks at once.
+
+The candidates of a swarm step differ only in numeric hyper-parameters
+(learning rate, L2 penalty) and train on the same data, so their first layers
+are one wide product and their row passes one compiled loop over the members
+(:mod:`._fused`). Each member follows exactly the one-at-a-time rules of
+:func:`._solvers.run_first_order` with ``solver="gd"``: the same divergence
+test and roll-back, the same stopping rule on the loss, the same recorded
+curves. A member that diverges, converges or reaches ``max_iter`` leaves the
+population at once, so it stops costing work.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from . import _fused
+from ._solvers import DIVERGENCE_FACTOR, TrainHistory
+
+#: Members trained together by one thread: wide enough for the compiled loops
+#: and the products to run at full width, narrow enough that a chunk's hidden
+#: activations stay in cache (measured by ``benchmarks/bench_population.py``).
+CHUNK = 16
+
+
+def _penalty(layout):
+    W1, _, W2, _ = layout
+    F = W1.shape[0]
+    H, K, P = W2.shape
+    return (W1.reshape(F, H, P) ** 2).sum(axis=(0, 1)) + (W2**2).sum(axis=(0, 1))
+
+
+def _select(layout, keep):
+    W1, b1, W2, b2 = layout
+    F = W1.shape[0]
+    H, K, P = W2.shape
+    W1 = W1.reshape(F, H, P)[:, :, keep]
+    return (
+        np.ascontiguousarray(W1).reshape(F, H * len(keep)),
+        np.ascontiguousarray(b1[:, keep]),
+        np.ascontiguousarray(W2[:, :, keep]),
+        np.ascontiguousarray(b2[:, keep]),
+    )
+
+
+def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
+    """Train one chunk of members; returns ``[(coefs, intercepts, history, converged)]``."""
+    n_samples, n_outputs = Y.shape
+    _, n_hidden, _ = network.layer_sizes
+    dtype = X.dtype
+    codes = tuple(_fused.CODES[act.name] for act in network.activations)
+    w_sum = float(w.sum())
+    P = len(inits)
+    layout = _fused.to_layout([c for c, _ in inits], [b for _, b in inits])
+    previous = layout
+    ids = np.arange(P)  # original index of each live member
+    lr = np.asarray(learning_rates, dtype=np.float64)
+    alpha = np.asarray(alphas, dtype=np.float64)
+    histories = [TrainHistory() for _ in range(P)]
+    results = [None] * P
+    scratch = _fused.Scratch(n_hidden, n_outputs, P, dtype)
+    tol, patience = config.tol, config.n_iter_no_change
+
+    def finish(local, params_layout, converged):
+        for j in local:
+            p = ids[j]
+            coefs, intercepts = _fused.member(params_layout, j)
+            results[p] = (coefs, intercepts, histories[p], converged)
+
+    for epoch in range(1, config.max_iter + 1):
+        a, rate = alpha[ids], lr[ids]
+        sq, gW1, gb1, gW2, gb2 = _fused.squared_errors_and_gradients(
+            layout, X, Y, w, codes, scratch
+        )
+        mse = sq / w_sum  # (K, P)
+        loss = 0.5 * mse.mean(axis=0)
+        penalised = bool(np.any(a))
+        if penalised:
+            loss = loss + 0.5 * a * _penalty(layout) / w_sum
+        if epoch == 1:
+            for j, p in enumerate(ids):
+                histories[p].reference_loss = float(loss[j])
+        ref = np.array([histories[p].reference_loss for p in ids])
+        blown = ~(loss <= DIVERGENCE_FACTOR * np.maximum(ref, 1.0))
+
+        W1, b1, W2, b2 = layout
+        F = W1.shape[0]
+        n_live = len(ids)
+        if penalised:
+            s = (a / w_sum).astype(dtype)
+            gW1 = gW1 + (W1.reshape(F, n_hidden, n_live) * s).reshape(gW1.shape)
+            gW2 = gW2 + W2 * s
+        step = rate.astype(dtype)
+        new = (
+            (
+                W1.reshape(F, n_hidden, n_live)
+                - step * gW1.reshape(F, n_hidden, n_live)
+            ).reshape(W1.shape),
+            b1 - step * gb1,
+            W2 - step * gW2,
+            b2 - step * gb2,
+        )
+        finite = (
+            np.isfinite(new[0].reshape(F, n_hidden, n_live)).all(axis=(0, 1))
+            & np.isfinite(new[1]).all(axis=0)
+            & np.isfinite(new[2]).all(axis=(0, 1))
+            & np.isfinite(new[3]).all(axis=0)
+        )
+        rmse = np.sqrt(mse)
+        done = np.zeros(n_live, dtype=bool)
+        # Diverged on the loss: back to the weights before the last update.
+        bad = np.flatnonzero(blown)
+        for j in bad:
+            histories[ids[j]].diverged_epoch = epoch
+        finish(bad, previous, False)
+        done[bad] = True
+        # Diverged on the update: keep the weights whose loss was sane.
+        bad = np.flatnonzero(~blown & ~finite)
+        for j in bad:
+            histories[ids[j]].diverged_epoch = epoch
+        finish(bad, layout, False)
+        done[bad] = True
+
+        converged = []
+        for j in np.flatnonzero(~done):
+            h = histories[ids[j]]
+            h.n_iter = epoch
+            h.t += n_samples
+            value = float(loss[j])
+            h.loss_curve.append(value)
+            h.rmse_curve.append(rmse[:, j].astype(np.float64))
+            # scikit-learn's rule, as _solvers._update_no_improvement.
+            if value > h.best_loss - tol:
+                h.no_improvement_count += 1
+            else:
+                h.no_improvement_count = 0
+            if value < h.best_loss:
+                h.best_loss = value
+            if h.no_improvement_count > patience:
+                converged.append(j)
+        previous, layout = layout, new
+        finish(converged, layout, True)
+        done[converged] = True
+        if epoch == config.max_iter:
+            finish(np.flatnonzero(~done), layout, False)
+            break
+        if done.any():
+            keep = np.flatnonzero(~done)
+            if keep.size == 0:
+                break
+            layout, previous = _select(layout, keep), _select(previous, keep)
+            ids = ids[keep]
+            scratch = _fused.Scratch(n_hidden, n_outputs, len(ids), dtype)
+    return results
+
+
+def train_population(
+    network, inits, X, Y, sample_weight, learning_rates, alphas, config, *, n_threads=1
+):
+    """Train ``len(inits)`` networks by full-batch gradient descent at once.
+
+    Parameters
+    ----------
+    network : Network
+        The shared architecture (one hidden layer; see :func:`._fused.supports`).
+    inits : list of (coefs, intercepts)
+        Each member's initial parameters.
+    X, Y : ndarrays
+    sample_weight : ndarray or None
+    learning_rates, alphas : sequences of float
+        Each member's step size and L2 penalty.
+    config : TrainConfig
+        ``max_iter``, ``tol`` and ``n_iter_no_change`` are shared.
+    n_threads : int, default=1
+        Chunks of :data:`CHUNK` members train in this many threads (the
+        compiled loops release the GIL; BLAS is held to one thread each).
+
+    Returns
+    -------
+    list of (coefs, intercepts, TrainHistory, converged)
+        In the order of ``inits``.
+    """
+    w = np.ones(X.shape[0], X.dtype) if sample_weight is None else sample_weight
+    n = len(inits)
+    # Equal chunks, at most CHUNK members, at least one per thread.
+    n_chunks = max(int(np.ceil(n / CHUNK)), min(n_threads, n))
+    bounds = np.linspace(0, n, n_chunks + 1).astype(int)
+    chunks = [range(bounds[i], bounds[i + 1]) for i in range(n_chunks)]
+
+    def run(chunk):
+        return _train_chunk(
+            network,
+            [inits[i] for i in chunk],
+            X,
+            Y,
+            w,
+            [learning_rates[i] for i in chunk],
+            [alphas[i] for i in chunk],
+            config,
+        )
+
+    with threadpool_limits(1):
+        if n_threads > 1 and len(chunks) > 1:
+            with ThreadPoolExecutor(n_threads) as pool:
+                parts = list(pool.map(run, chunks))
+        else:
+            parts = [run(chunk) for chunk in chunks]
+    return [result for part in parts for result in part]

@@ -1,0 +1,98 @@
+"""Populations: each member equals its one-at-a-time fit."""
+
+import warnings
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.exceptions import ConvergenceWarning
+
+from sklearn_qann import CANNRegressor, QANNRegressor
+from sklearn_qann.networks import _population, _population_cache
+
+
+def _data(n=200, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, 5))
+    Y = np.column_stack([np.sin(X[:, 0]) + X[:, 1] ** 2 / 3, X[:, 2] * X[:, 3]])
+    return X, Y
+
+
+ATTRIBUTES = ("n_iter_", "diverged_", "diverged_epoch_", "collapsed_", "t_")
+
+
+def _compare(pop, one, rtol):
+    for attr in ATTRIBUTES:
+        assert getattr(pop, attr) == getattr(one, attr), attr
+    np.testing.assert_allclose(pop.loss_curve_, one.loss_curve_, rtol=rtol)
+    np.testing.assert_allclose(pop.rmse_curve_, one.rmse_curve_, rtol=rtol)
+    X, _ = _data()
+    np.testing.assert_allclose(pop.predict(X), one.predict(X), rtol=rtol, atol=1e-12)
+
+
+@pytest.mark.parametrize("Net", [QANNRegressor, CANNRegressor])
+def test_members_equal_their_single_fits(Net, monkeypatch):
+    # Small chunks, so that members leave chunks and chunks shrink.
+    monkeypatch.setattr(_population, "CHUNK", 3)
+    X, Y = _data()
+    net = Net(max_iter=150, random_state=0, engine="fused")
+    # Converging (tol), diverging (lr 50) and penalised members together.
+    candidates = [
+        {"learning_rate_init": lr, "alpha": a}
+        for lr in (1e-3, 0.05, 0.5, 50.0)
+        for a in (0.0, 1.0)
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        pops = net.fit_population(X, Y, candidates, n_jobs=2)
+        ones = [clone(net).set_params(**p).fit(X, Y) for p in candidates]
+    assert any(p.diverged_ for p in pops)
+    assert any(p.n_iter_ < 150 and not p.diverged_ for p in pops)
+    for pop, one in zip(pops, ones):
+        _compare(pop, one, rtol=1e-9)
+
+
+def test_float32_members_equal_their_float32_single_fits():
+    X, Y = _data()
+    net = QANNRegressor(max_iter=100, tol=0, random_state=0, dtype="float32")
+    candidates = [{"learning_rate_init": lr} for lr in (0.01, 0.1)]
+    pops = net.fit_population(X, Y, candidates)
+    for pop, p in zip(pops, candidates):
+        one = clone(net).set_params(**p).fit(X, Y)
+        _compare(pop, one, rtol=2e-5)
+
+
+def test_ineligible_configurations_fit_one_at_a_time():
+    X, Y = _data()
+    for net in (
+        QANNRegressor(solver="lbfgs", max_iter=20),
+        QANNRegressor(early_stopping=True, max_iter=20),
+        QANNRegressor(engine="numpy", max_iter=20),
+        QANNRegressor(random_state=np.random.RandomState(0), max_iter=20),
+    ):
+        assert not net.supports_population()
+        with net.prefit_population([{"alpha": 0.1}], [(X, Y)]) as n_prefit:
+            assert n_prefit == 0
+    assert QANNRegressor().supports_population()
+    # Two hidden layers: supported config, but not by the fused kernels.
+    deep = QANNRegressor(hidden_layer_sizes=(3, 3), max_iter=5)
+    with deep.prefit_population([{"alpha": 0.1}], [(X, Y)]) as n_prefit:
+        assert n_prefit == 0
+
+
+def test_context_releases_its_fits_and_misses_other_data():
+    X, Y = _data()
+    net = QANNRegressor(max_iter=5, tol=0, random_state=0)
+    with net.prefit_population([{"alpha": 0.0}], [(X, Y)]) as n_prefit:
+        assert n_prefit == 1
+        assert (
+            _population_cache.lookup(clone(net).set_params(alpha=0.0), X, Y, None)
+            is not None
+        )
+        # Other data, other parameters: no prefit fit.
+        assert _population_cache.lookup(clone(net), X[1:], Y[1:], None) is None
+        assert (
+            _population_cache.lookup(clone(net).set_params(max_iter=6), X, Y, None)
+            is None
+        )
+    assert not _population_cache._ENTRIES
