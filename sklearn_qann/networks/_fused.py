@@ -59,7 +59,6 @@ _LOG2E, _LN2_HI, _LN2_LO, _EXP_FLOOR, _PI, _HALF_PI, _HALF = range(7)
 _EXP0 = 7  # 14 Taylor coefficients of exp: 1/k!, k = 0..13
 _SIN0 = _EXP0 + 14  # 8 Taylor coefficients of sin: (-1)^k/(2k+1)!
 _COS0 = _SIN0 + 8  # 9 Taylor coefficients of cos: (-1)^k/(2k)!
-_N_CONSTANTS = _COS0 + 9
 
 
 def kernel_constants(dtype):
