@@ -6,8 +6,8 @@
    standardised data (target: at most 0.5x).
 2. Swarm step: one ``PSOSearchCV`` step of 50 QANN candidates x 300 epochs on
    one 1000 / 100 hold-out split, ``n_jobs=-1``, with the population path
-   and one candidate at a time, against 50 x 300 MLPRegressor epochs
-   (target: at most 0.1x).
+   (float64 and ``dtype="float32"``) and one candidate at a time, against
+   50 x 300 MLPRegressor epochs (target: at most 0.1x).
 3. Paper scale: the paper's search for one network (50 x 100 x 5000 epochs)
    extrapolated from a scaled-down run (``--iterations`` steps of
    ``--epochs`` epochs) with ``tol=0`` (every candidate runs all its epochs,
@@ -17,7 +17,7 @@
 
 Run::
 
-    python benchmarks/bench_population.py [--repeats 3] [--full]
+    python benchmarks/bench_population.py [--repeats 3] [--full [--full-dtype float32]]
 """
 
 import argparse
@@ -63,9 +63,9 @@ def per_epoch(estimator, X, Y):
     return (time.perf_counter() - start) / estimator.n_iter_
 
 
-def search(population, epochs, iterations, n_particles=50):
+def search(population, epochs, iterations, n_particles=50, dtype=None):
     return PSOSearchCV(
-        QANNRegressor(max_iter=epochs, tol=0.0, random_state=0),
+        QANNRegressor(max_iter=epochs, tol=0.0, random_state=0, dtype=dtype),
         {"learning_rate_init": Real(1e-4, 0.1, prior="log-uniform")},
         n_particles=n_particles,
         n_iterations=iterations,
@@ -77,9 +77,9 @@ def search(population, epochs, iterations, n_particles=50):
     )
 
 
-def timed_search(population, X, Y, epochs, iterations):
+def timed_search(population, X, Y, epochs, iterations, dtype=None):
     start = time.perf_counter()
-    fitted = search(population, epochs, iterations).fit(X, Y)
+    fitted = search(population, epochs, iterations, dtype=dtype).fit(X, Y)
     return time.perf_counter() - start, fitted
 
 
@@ -89,6 +89,9 @@ def main(argv=None):
     parser.add_argument("--epochs", type=int, default=300)
     parser.add_argument("--iterations", type=int, default=1)
     parser.add_argument("--full", action="store_true")
+    parser.add_argument(
+        "--full-dtype", choices=["float32", "float64"], default="float32"
+    )
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore", ConvergenceWarning)
     X, Y = make_data()
@@ -100,9 +103,8 @@ def main(argv=None):
         "QANN float32": lambda: QANNRegressor(dtype="float32", **stop),
         "QANN numpy engine": lambda: QANNRegressor(engine="numpy", **stop),
         "CANN float64": lambda: CANNRegressor(**stop),
-        "CANN fused float32": lambda: CANNRegressor(
-            dtype="float32", engine="fused", **stop
-        ),
+        "CANN float32": lambda: CANNRegressor(dtype="float32", **stop),
+        "CANN numpy engine": lambda: CANNRegressor(engine="numpy", **stop),
     }
     for make in singles.values():  # compile and warm up
         per_epoch(make().set_params(max_iter=3), X1, Y1)
@@ -115,31 +117,32 @@ def main(argv=None):
     for name, t in best.items():
         print(f"   {name:<20} {t * 1e6:8.1f} us  {t / base:5.2f}x MLP")
 
-    timed_search(True, X, Y, 5, 1)  # warm-up
+    for dtype in (None, "float32"):  # compile and warm up
+        timed_search(True, X, Y, 5, 1, dtype)
     mlp_step = 50 * args.epochs * base
-    t_pop, fitted = timed_search(True, X, Y, args.epochs, args.iterations)
-    t_one, _ = timed_search(False, X, Y, args.epochs, args.iterations)
     steps = args.iterations
+    runs = {
+        "population, float64": (True, None),
+        "population, float32": (True, "float32"),
+        "one at a time, float64": (False, None),
+    }
+    times = {
+        name: timed_search(population, X, Y, args.epochs, steps, dtype)[0] / steps
+        for name, (population, dtype) in runs.items()
+    }
     print(
         f"2. Swarm step, 50 x {args.epochs} epochs, n_jobs=-1 "
         f"(MLP: 50 x {args.epochs} epochs = {mlp_step:.2f} s)"
     )
-    print(
-        f"   population      {t_pop / steps:7.2f} s  {t_pop / steps / mlp_step:5.3f}x"
-    )
-    print(
-        f"   one at a time   {t_one / steps:7.2f} s  {t_one / steps / mlp_step:5.3f}x"
-    )
-    per_member_epoch = t_pop / steps / (50 * args.epochs)
-    paper = per_member_epoch * 50 * 100 * 5000
-    paper_one = t_one / steps / (50 * args.epochs) * 50 * 100 * 5000
-    print(
-        f"3. Paper search (50 x 100 x 5000 epochs), extrapolated: population "
-        f"{paper / 60:.1f} min, one at a time {paper_one / 60:.1f} min"
-    )
+    for name, t in times.items():
+        print(f"   {name:<24} {t:7.2f} s  {t / mlp_step:5.3f}x")
+    print("3. Paper search (50 x 100 x 5000 epochs), extrapolated:")
+    for name, t in times.items():
+        paper = t / (50 * args.epochs) * 50 * 100 * 5000
+        print(f"   {name:<24} {paper / 60:7.1f} min")
     if args.full:
-        t_full, _ = timed_search(True, X, Y, 5000, 100)
-        print(f"   full run: {t_full / 60:.1f} min")
+        t_full, _ = timed_search(True, X, Y, 5000, 100, args.full_dtype)
+        print(f"   full run ({args.full_dtype or 'float64'}): {t_full / 60:.1f} min")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"4. Peak resident memory: {peak:.0f} MB")
 

@@ -3,26 +3,26 @@
 The plain kernels of :mod:`._network` make a NumPy temporary for every step of
 every activation: on the paper's 20-20-2 network the memory traffic of those
 temporaries and NumPy's scalar ``exp`` cost more than the arithmetic. Here one
-compiled pass per sample row computes the hidden activations and their
+compiled pass per block of samples computes the hidden activations and their
 derivatives, the output layer, the residual and the backward pass through
-both activations while the row is in cache; the two wide products (``X @
+both activations while the block is in cache; the two wide products (``X @
 W1`` and ``X.T @ delta``) stay with BLAS.
 
 A *population* of ``P`` networks of the same architecture, trained on the
-same ``X``, is laid out so that the compiled loops run over the members: the
-hidden layer's columns are ordered hidden unit major, member minor (column
-``h * P + p`` is unit ``h`` of member ``p``), so the first layer of all
-members is one ``(n_samples, n_hidden * P)`` product and every loop of the
-row pass is contiguous over ``p``. ``P = 1`` is a single network.
+same ``X``, is laid out member by member with each first layer transposed,
+so that the hidden pre-activations of all members are one ``(P * H,
+n_samples)`` product and every compiled loop runs over the samples of a
+block, contiguous in memory, with the weights as scalars. ``P = 1`` is a
+single network.
 
 The transcendentals are polynomials that the compiler vectorises:
-``exp(-|z|)`` by Cody-Waite range reduction and a degree-13 Taylor
-polynomial whose power of two is assembled from its exponent bits, and the
-qubit's ``sin`` by the degree-15 Taylor polynomial of
-:mod:`._activations`. In float64 both are within a few ulp of NumPy's, so the
-results equal the plain kernels' to rounding; in float32 they are within a
-few float32 ulp. Every kernel is compiled for float64 and float32 on first
-use and cached on disk.
+``exp(-|z|)`` by Cody-Waite range reduction and a Taylor polynomial whose
+power of two is assembled from its exponent bits, and the sine and cosine of
+the qubit angle by Taylor polynomials. Their degrees follow the dtype (13,
+15 and 16 in float64; 7, 9 and 10 in float32), so that in float64 they are
+within a few ulp of NumPy's and the results equal the plain kernels' to
+rounding, and in float32 within a few float32 ulp. Every kernel is compiled
+for float64 and float32 on first use and cached on disk.
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from . import _network
 
@@ -84,17 +85,21 @@ def kernel_constants(dtype):
 
 
 class Scratch:
-    """Buffers of one block of rows for ``n_members`` networks, made once per fit."""
+    """Buffers for one block of :data:`ROWS` samples, shared by all members.
 
-    def __init__(self, n_hidden, n_outputs, n_members, dtype):
+    The pass works on one member and one block of samples at a time, so the
+    buffers do not grow with the population.
+    """
+
+    def __init__(self, n_hidden, n_outputs, dtype, rows=None):
         self.constants, itype, self.bias, self.bits = kernel_constants(dtype)
-        rows = block_rows(n_hidden * n_members)
-        width = rows * n_hidden * n_members
-        out_width = rows * n_outputs * n_members
-        self.a_h, self.d_h = np.empty(width, dtype), np.empty(width, dtype)
-        self.z_o = np.empty(out_width, dtype)
-        self.a_o, self.d_o = np.empty(out_width, dtype), np.empty(out_width, dtype)
-        self.ints = np.empty(max(width, out_width), itype)
+        rows = ROWS if rows is None else rows
+        self.a_h = np.empty((n_hidden, rows), dtype)
+        self.d_h = np.empty((n_hidden, rows), dtype)
+        self.z_o = np.empty((n_outputs, rows), dtype)
+        self.a_o = np.empty((n_outputs, rows), dtype)
+        self.d_o = np.empty((n_outputs, rows), dtype)
+        self.ints = np.empty(rows, itype)
         # The same memory read as floats: the powers of two built bit by bit.
         self.powers = self.ints.view(dtype)
 
@@ -113,6 +118,106 @@ class Scratch:
         )
 
 
+# The polynomials' degrees depend on the dtype: float32 needs about half the
+# terms of float64 for the same few-ulp accuracy. Each helper is an overload
+# so that numba picks the degree when it compiles for a dtype.
+
+
+def _exp_poly(r, c):  # exp(r) for |r| <= ln(2) / 2
+    raise NotImplementedError
+
+
+def _sin_poly(u, u2, c):  # sin(u) for 0 < u <= pi / 4, u2 = u * u
+    raise NotImplementedError
+
+
+def _cos_poly(u2, c):  # cos(u) for 0 < u <= pi / 4
+    raise NotImplementedError
+
+
+@overload(_exp_poly, inline="always")
+def _exp_poly_impl(r, c):
+    if r == types.float32:  # degree 7: error r^8 / 8! < 6e-9
+
+        def impl(r, c):
+            p = c[_EXP0 + 6] + r * c[_EXP0 + 7]
+            p = c[_EXP0 + 5] + r * p
+            p = c[_EXP0 + 4] + r * p
+            p = c[_EXP0 + 3] + r * p
+            p = c[_EXP0 + 2] + r * p
+            p = c[_EXP0 + 1] + r * p
+            return c[_EXP0] + r * p
+
+        return impl
+
+    def impl(r, c):  # degree 13: error r^14 / 14! < 4e-18
+        p = c[_EXP0 + 12] + r * c[_EXP0 + 13]
+        p = c[_EXP0 + 11] + r * p
+        p = c[_EXP0 + 10] + r * p
+        p = c[_EXP0 + 9] + r * p
+        p = c[_EXP0 + 8] + r * p
+        p = c[_EXP0 + 7] + r * p
+        p = c[_EXP0 + 6] + r * p
+        p = c[_EXP0 + 5] + r * p
+        p = c[_EXP0 + 4] + r * p
+        p = c[_EXP0 + 3] + r * p
+        p = c[_EXP0 + 2] + r * p
+        p = c[_EXP0 + 1] + r * p
+        return c[_EXP0] + r * p
+
+    return impl
+
+
+@overload(_sin_poly, inline="always")
+def _sin_poly_impl(u, u2, c):
+    if u == types.float32:  # to u^9: error u^11 / 11! < 2e-9
+
+        def impl(u, u2, c):
+            q = c[_SIN0 + 3] + u2 * c[_SIN0 + 4]
+            q = c[_SIN0 + 2] + u2 * q
+            q = c[_SIN0 + 1] + u2 * q
+            return u + u * (u2 * q)
+
+        return impl
+
+    def impl(u, u2, c):  # to u^15: error u^17 / 17! < 4e-17
+        q = c[_SIN0 + 6] + u2 * c[_SIN0 + 7]
+        q = c[_SIN0 + 5] + u2 * q
+        q = c[_SIN0 + 4] + u2 * q
+        q = c[_SIN0 + 3] + u2 * q
+        q = c[_SIN0 + 2] + u2 * q
+        q = c[_SIN0 + 1] + u2 * q
+        return u + u * (u2 * q)
+
+    return impl
+
+
+@overload(_cos_poly, inline="always")
+def _cos_poly_impl(u2, c):
+    if u2 == types.float32:  # to u^10: error u^12 / 12! < 2e-10
+
+        def impl(u2, c):
+            q = c[_COS0 + 4] + u2 * c[_COS0 + 5]
+            q = c[_COS0 + 3] + u2 * q
+            q = c[_COS0 + 2] + u2 * q
+            q = c[_COS0 + 1] + u2 * q
+            return c[_COS0] + u2 * q
+
+        return impl
+
+    def impl(u2, c):  # to u^16: error u^18 / 18! < 2e-18
+        q = c[_COS0 + 7] + u2 * c[_COS0 + 8]
+        q = c[_COS0 + 6] + u2 * q
+        q = c[_COS0 + 5] + u2 * q
+        q = c[_COS0 + 4] + u2 * q
+        q = c[_COS0 + 3] + u2 * q
+        q = c[_COS0 + 2] + u2 * q
+        q = c[_COS0 + 1] + u2 * q
+        return c[_COS0] + u2 * q
+
+    return impl
+
+
 @njit(inline="always", **_OPTIONS)
 def _exp_neg_abs(z, out, ints, powers, c, bias, bits):
     """``out = exp(-|z|)`` (flushed to the smallest normal number below the floor)."""
@@ -123,28 +228,12 @@ def _exp_neg_abs(z, out, ints, powers, c, bias, bits):
         c[_EXP_FLOOR],
         c[_HALF],
     )
-    e0, e1, e2, e3 = c[_EXP0], c[_EXP0 + 1], c[_EXP0 + 2], c[_EXP0 + 3]
-    e4, e5, e6, e7 = c[_EXP0 + 4], c[_EXP0 + 5], c[_EXP0 + 6], c[_EXP0 + 7]
-    e8, e9, e10, e11 = c[_EXP0 + 8], c[_EXP0 + 9], c[_EXP0 + 10], c[_EXP0 + 11]
-    e12, e13 = c[_EXP0 + 12], c[_EXP0 + 13]
     n = z.shape[0]
     for i in range(n):
         x = max(-abs(z[i]), floor)
         k = np.trunc(x * log2e - half)  # x <= 0: truncating (t - 1/2) rounds t
         r = (x - k * hi) - k * lo  # |r| <= ln(2) / 2
-        p = e12 + r * e13
-        p = e11 + r * p
-        p = e10 + r * p
-        p = e9 + r * p
-        p = e8 + r * p
-        p = e7 + r * p
-        p = e6 + r * p
-        p = e5 + r * p
-        p = e4 + r * p
-        p = e3 + r * p
-        p = e2 + r * p
-        p = e1 + r * p
-        out[i] = e0 + r * p
+        out[i] = _exp_poly(r, c)
         ints[i] = (int(k) + bias) << bits  # the bits of 2^k
     for i in range(n):
         out[i] *= powers[i]
@@ -186,10 +275,6 @@ def activate(code, z, a, d, ints, powers, c, bias, bits):
             d[i] = one - t * t
         return
     pi, half_pi = c[_PI], c[_HALF_PI]
-    s1, s2, s3, s4 = c[_SIN0 + 1], c[_SIN0 + 2], c[_SIN0 + 3], c[_SIN0 + 4]
-    s5, s6, s7 = c[_SIN0 + 5], c[_SIN0 + 6], c[_SIN0 + 7]
-    c1, c2, c3, c4 = c[_COS0 + 1], c[_COS0 + 2], c[_COS0 + 3], c[_COS0 + 4]
-    c5, c6, c7, c8 = c[_COS0 + 5], c[_COS0 + 6], c[_COS0 + 7], c[_COS0 + 8]
     for i in range(n):
         # The qubit angle's smaller sine, as in _activations._half_angle_terms.
         e = a[i]
@@ -197,23 +282,10 @@ def activate(code, z, a, d, ints, powers, c, bias, bits):
         s = e * r  # sigmoid(-|z|)
         u = s * half_pi  # in (0, pi/4]
         u2 = u * u
-        q = s6 + u2 * s7
-        q = s5 + u2 * q
-        q = s4 + u2 * q
-        q = s3 + u2 * q
-        q = s2 + u2 * q
-        q = s1 + u2 * q
-        small = u + u * (u2 * q)
+        small = _sin_poly(u, u2, c)
         # The larger of sin and cos of the angle, by its polynomial too: a
-        # square root of 1 - small^2 costs more than eight FMAs.
-        q = c7 + u2 * c8
-        q = c6 + u2 * q
-        q = c5 + u2 * q
-        q = c4 + u2 * q
-        q = c3 + u2 * q
-        q = c2 + u2 * q
-        q = c1 + u2 * q
-        big = one + u2 * q
+        # square root of 1 - small^2 costs more than the polynomial.
+        big = _cos_poly(u2, c)
         p_small = small * small
         p_big = one - p_small
         dp1 = pi * big * small * r * s
@@ -231,69 +303,72 @@ def activate(code, z, a, d, ints, powers, c, bias, bits):
                 d[i] = p1 + x * dp1
 
 
-#: Elements of hidden activations per block of rows: each compiled loop runs
-#: over a block of rows at once (long loops vectorise and amortise their
-#: set-up), and a block's activations and slopes stay in the L1/L2 cache.
-BLOCK_ELEMENTS = 4096
+#: Samples per block: every compiled loop runs over a block of samples (long
+#: enough to vectorise and amortise its set-up), and a block's hidden
+#: activations and slopes, ``2 * n_hidden * ROWS`` values, stay in cache.
+ROWS = 1024
+
+# Sums over the samples of a block may be reassociated so that they
+# vectorise; everything else keeps its order.
+_REDUCE = dict(_OPTIONS, fastmath={"nsz", "contract", "reassoc"})
 
 
-#: From this many members on, the loops run over the members (vectorised);
-#: below it, over the hidden units.
-_WIDE = 4
+@njit(**_REDUCE)
+def _sum(a, m):
+    acc = a[0] - a[0]
+    for i in range(m):
+        acc += a[i]
+    return acc
 
 
-def block_rows(width):
-    """Rows per block for a hidden layer of ``width`` columns (``H * P``)."""
-    return max(1, BLOCK_ELEMENTS // width)
-
-
-@njit(**_OPTIONS)
-def _output_layer(A, W2, b2, Zo):
-    """``Zo[r, k, p] = b2[k, p] + sum_h A[r, h, p] W2[h, k, p]`` for a block.
-
-    Every index is a loop variable: numba then knows it is not negative and
-    drops the wrap-around test that would stop the loops from vectorising.
-    """
-    H, K, P = W2.shape
-    if P < _WIDE:
-        # Few members: a dot product per output beats loops of length P.
-        for r in range(A.shape[0]):
-            for k in range(K):
-                for p in range(P):
-                    acc = b2[k, p]
-                    for h in range(H):
-                        acc += A[r, h, p] * W2[h, k, p]
-                    Zo[r, k, p] = acc
-        return
-    for r in range(A.shape[0]):
-        for k in range(K):
-            for p in range(P):
-                Zo[r, k, p] = b2[k, p]
-        for h in range(H):
-            for k in range(K):
-                for p in range(P):
-                    Zo[r, k, p] += A[r, h, p] * W2[h, k, p]
+@njit(**_REDUCE)
+def _dot(a, b, m):
+    acc = a[0] - a[0]
+    for i in range(m):
+        acc += a[i] * b[i]
+    return acc
 
 
 @njit(inline="always", **_OPTIONS)
 def _forward_block(
-    block, rows, W2, b2, hidden_code, output_code,
-    a_h, d_h, z_o, a_o, d_o, ints, powers, c, bias, bits,
+    Zt, p, s0, m, b1, W2, b2, hidden_code, output_code,
+    A, D, Zo, Ao, Do, ints, powers, c, bias, bits,
 ):  # fmt: skip
-    """Hidden activations and slopes, then the output layer's, for a block."""
-    H, K, P = W2.shape
-    activate(hidden_code, block, a_h, d_h, ints, powers, c, bias, bits)
-    A = a_h[: rows * H * P].reshape(rows, H, P)
-    Zo = z_o[: rows * K * P].reshape(rows, K, P)
-    _output_layer(A, W2, b2, Zo)
-    activate(output_code, z_o[: rows * K * P], a_o, d_o, ints, powers, c, bias, bits)
+    """Member ``p``'s hidden and output activations and slopes for samples
+    ``s0 : s0 + m`` (into ``A``, ``D``, ``Ao``, ``Do``); adds the hidden
+    biases to ``Zt`` while its block is in cache."""
+    _, H, K = W2.shape
+    for k in range(K):
+        bk = b2[p, k]
+        zo = Zo[k]
+        for i in range(m):
+            zo[i] = bk
+    for h in range(H):
+        z, a, bh = Zt[p * H + h, s0 : s0 + m], A[h], b1[p, h]
+        for i in range(m):
+            z[i] += bh
+        activate(
+            hidden_code, z, a[:m], D[h, :m],
+            ints, powers, c, bias, bits,
+        )  # fmt: skip
+        for k in range(K):
+            wk = W2[p, h, k]
+            zo = Zo[k]
+            for i in range(m):
+                zo[i] += wk * a[i]
+    for k in range(K):
+        activate(
+            output_code, Zo[k, :m], Ao[k, :m], Do[k, :m],
+            ints, powers, c, bias, bits,
+        )  # fmt: skip
 
 
 @njit(**_OPTIONS)
 def row_pass(
-    Z,
-    Y,
+    Zt,
+    Yt,
     w,
+    b1,
     W2,
     b2,
     hidden_code,
@@ -303,114 +378,100 @@ def row_pass(
     gb1,
     gb2,
     sq,
-    a_h,
-    d_h,
-    z_o,
-    a_o,
-    d_o,
+    A,
+    D,
+    Zo,
+    Ao,
+    Do,
     ints,
     powers,
     c,
     bias,
     bits,
 ):
-    """Everything between the two wide products, a block of rows at a time.
+    """Everything between the two wide products, a member and a block at a time.
 
-    ``Z`` (n_samples, H * P) holds the hidden pre-activations on entry and the
-    hidden deltas on exit. ``W2`` is (H, K, P), ``b2`` (K, P). Accumulates
-    into ``gW2`` (H, K, P), ``gb1`` (H, P), ``gb2`` (K, P) and the weighted
-    squared residuals ``sq`` (K, P). ``w`` holds the sample weights, ``scale``
-    is ``1 / (sum(w) * K)``. The scratch vectors hold a block of rows.
+    ``Zt`` (P * H, n_samples) holds the hidden pre-activations less their
+    biases ``b1`` (P, H) on entry (row ``p * H + h`` is unit ``h`` of member
+    ``p``) and the hidden deltas on exit. ``Yt`` is (K, n_samples), ``W2``
+    (P, H, K), ``b2`` (P, K).
+    Accumulates into ``gW2`` (P, H, K), ``gb1`` (P, H), ``gb2`` (P, K) and the
+    weighted squared residuals ``sq`` (P, K). ``w`` holds the sample weights,
+    ``scale`` is ``1 / (sum(w) * K)``. Every loop runs over the samples of a
+    block, contiguous in memory; the weights are scalars.
     """
-    n_samples = Z.shape[0]
-    H, K, P = W2.shape
-    width, out_width = H * P, K * P
-    step = max(1, a_h.shape[0] // width)
-    for start in range(0, n_samples, step):
-        rows = min(step, n_samples - start)
-        block = Z[start : start + rows].reshape(rows * width)
-        _forward_block(
-            block, rows, W2, b2, hidden_code, output_code,
-            a_h, d_h, z_o, a_o, d_o, ints, powers, c, bias, bits,
-        )  # fmt: skip
-        A = a_h[: rows * width].reshape(rows, H, P)
-        D = d_h[: rows * width].reshape(rows, H, P)
-        Ao = a_o[: rows * out_width].reshape(rows, K, P)
-        Do = d_o[: rows * out_width].reshape(rows, K, P)
-        Delta = block.reshape(rows, H, P)
-        for r in range(rows):
-            wn = w[start + r]
-            sw = wn * scale
+    n_samples = Zt.shape[1]
+    P, H, K = W2.shape
+    step = A.shape[1]
+    for p in range(P):
+        for s0 in range(0, n_samples, step):
+            m = min(step, n_samples - s0)
+            _forward_block(
+                Zt, p, s0, m, b1, W2, b2, hidden_code, output_code,
+                A, D, Zo, Ao, Do, ints, powers, c, bias, bits,
+            )  # fmt: skip
             for k in range(K):
-                yk = Y[start + r, k]
-                for p in range(P):
-                    res = Ao[r, k, p] - yk
-                    sq[k, p] += wn * res * res
-                    delta = res * Do[r, k, p] * sw
-                    Do[r, k, p] = delta  # reused as the output delta
-                    gb2[k, p] += delta
-            if P < _WIDE:
-                for p in range(P):
-                    for h in range(H):
-                        acc = W2[h, 0, p] * Do[r, 0, p]
-                        gW2[h, 0, p] += A[r, h, p] * Do[r, 0, p]
-                        for k in range(1, K):
-                            acc += W2[h, k, p] * Do[r, k, p]
-                            gW2[h, k, p] += A[r, h, p] * Do[r, k, p]
-                        acc *= D[r, h, p]
-                        Delta[r, h, p] = acc
-                        gb1[h, p] += acc
-                continue
+                ao, do, y = Ao[k], Do[k], Yt[k, s0 : s0 + m]
+                for i in range(m):
+                    res = ao[i] - y[i]
+                    wi = w[s0 + i]
+                    ao[i] = wi * res * res  # reused for the squared residual
+                    do[i] = res * do[i] * (wi * scale)  # the output delta
+                sq[p, k] += _sum(ao, m)
+                gb2[p, k] += _sum(do, m)
             for h in range(H):
-                for k in range(K):
-                    for p in range(P):
-                        gW2[h, k, p] += A[r, h, p] * Do[r, k, p]
-                for p in range(P):
-                    Delta[r, h, p] = W2[h, 0, p] * Do[r, 0, p]
+                delta = Zt[p * H + h, s0 : s0 + m]
+                w0, do = W2[p, h, 0], Do[0]
+                for i in range(m):
+                    delta[i] = w0 * do[i]
                 for k in range(1, K):
-                    for p in range(P):
-                        Delta[r, h, p] += W2[h, k, p] * Do[r, k, p]
-                for p in range(P):
-                    Delta[r, h, p] *= D[r, h, p]
-                    gb1[h, p] += Delta[r, h, p]
+                    wk, do = W2[p, h, k], Do[k]
+                    for i in range(m):
+                        delta[i] += wk * do[i]
+                d = D[h]
+                for i in range(m):
+                    delta[i] *= d[i]
+                gb1[p, h] += _sum(delta, m)
+                a = A[h]
+                for k in range(K):
+                    gW2[p, h, k] += _dot(a, Do[k], m)
 
 
 @njit(**_OPTIONS)
 def predict_pass(
-    Z,
+    Zt,
+    b1,
     W2,
     b2,
     hidden_code,
     output_code,
     out,
-    a_h,
-    d_h,
-    z_o,
-    a_o,
-    d_o,
+    A,
+    D,
+    Zo,
+    Ao,
+    Do,
     ints,
     powers,
     c,
     bias,
     bits,
 ):
-    """Forward only: ``out`` (n_samples, K, P) from hidden pre-activations ``Z``."""
-    n_samples = Z.shape[0]
-    H, K, P = W2.shape
-    width, out_width = H * P, K * P
-    step = max(1, a_h.shape[0] // width)
-    for start in range(0, n_samples, step):
-        rows = min(step, n_samples - start)
-        block = Z[start : start + rows].reshape(rows * width)
-        _forward_block(
-            block, rows, W2, b2, hidden_code, output_code,
-            a_h, d_h, z_o, a_o, d_o, ints, powers, c, bias, bits,
-        )  # fmt: skip
-        Ao = a_o[: rows * out_width].reshape(rows, K, P)
-        for r in range(rows):
+    """Forward only: ``out`` (P, K, n_samples) from ``Zt`` as in :func:`row_pass`."""
+    n_samples = Zt.shape[1]
+    P, H, K = W2.shape
+    step = A.shape[1]
+    for p in range(P):
+        for s0 in range(0, n_samples, step):
+            m = min(step, n_samples - s0)
+            _forward_block(
+                Zt, p, s0, m, b1, W2, b2, hidden_code, output_code,
+                A, D, Zo, Ao, Do, ints, powers, c, bias, bits,
+            )  # fmt: skip
             for k in range(K):
-                for p in range(P):
-                    out[start + r, k, p] = Ao[r, k, p]
+                ao, o = Ao[k], out[p, k, s0 : s0 + m]
+                for i in range(m):
+                    o[i] = ao[i]
 
 
 # --------------------------------------------------------------------------- #
@@ -426,47 +487,30 @@ def supports(network):
     )
 
 
-def pays(network):
-    """Whether the fused kernels beat the plain ones for one network: they do
-    where an activation needs an exponential (NumPy's relu and identity
-    passes are already cheap; ``benchmarks/bench_networks.py``)."""
-    return supports(network) and any(
-        act.name not in ("relu", "identity") for act in network.activations
-    )
-
-
 def to_layout(coefs_list, intercepts_list):
     """Stack ``P`` networks' parameters in the fused layout.
 
-    Returns ``(W1 (F, H * P), b1 (H, P), W2 (H, K, P), b2 (K, P))``.
+    Returns ``(W1 (P, H, F), b1 (P, H), W2 (P, H, K), b2 (P, K))``: member
+    major, and each member's first layer transposed, so that the hidden
+    pre-activations of all members are one ``(P * H, n_samples)`` product.
     """
-    W1 = np.stack([c[0] for c in coefs_list], axis=-1)  # (F, H, P)
-    F, H, P = W1.shape
     return (
-        np.ascontiguousarray(W1).reshape(F, H * P),
-        np.ascontiguousarray(np.stack([b[0] for b in intercepts_list], axis=-1)),
-        np.ascontiguousarray(np.stack([c[1] for c in coefs_list], axis=-1)),
-        np.ascontiguousarray(np.stack([b[1] for b in intercepts_list], axis=-1)),
+        np.stack([np.ascontiguousarray(c[0].T) for c in coefs_list]),
+        np.stack([b[0] for b in intercepts_list]),
+        np.stack([c[1] for c in coefs_list]),
+        np.stack([b[1] for b in intercepts_list]),
     )
 
 
 def member(layout, p):
     """Member ``p``'s ``(coefs, intercepts)``, as copies in the plain layout."""
     W1, b1, W2, b2 = layout
-    H, K, P = W2.shape
-    W1p = W1.reshape(W1.shape[0], H, P)[:, :, p].copy()
-    return [W1p, W2[:, :, p].copy()], [b1[:, p].copy(), b2[:, p].copy()]
+    return [np.ascontiguousarray(W1[p].T), W2[p].copy()], [b1[p].copy(), b2[p].copy()]
 
 
 def single_layout(coefs, intercepts):
     """One network's parameters as a population of one, without copying."""
-    c = np.ascontiguousarray
-    return (
-        c(coefs[0]),
-        c(intercepts[0])[:, None],
-        c(coefs[1])[:, :, None],
-        c(intercepts[1])[:, None],
-    )
+    return coefs[0].T[None], intercepts[0][None], coefs[1][None], intercepts[1][None]
 
 
 def squared_errors_and_gradients(layout, X, Y, w, codes, scratch, block=None):
@@ -483,35 +527,36 @@ def squared_errors_and_gradients(layout, X, Y, w, codes, scratch, block=None):
         Hidden and output activation codes.
     scratch : Scratch
     block : int, default=None
-        Rows per wide product, so that memory holds ``block * H * P`` values
-        (None: :data:`._network.SAMPLE_BLOCK`).
+        Samples per wide product, so that memory holds ``block * H * P``
+        values (None: :data:`._network.SAMPLE_BLOCK`).
 
     Returns
     -------
-    sq : ndarray of shape (K, P)
+    sq : ndarray of shape (P, K)
         ``sum_i w_i (yhat_ik - y_ik)^2``.
     gW1, gb1, gW2, gb2 : ndarrays in the layout's shapes
         The gradient of ``1/2 mean_k [sq_k / sum(w)]``.
     """
     W1, b1, W2, b2 = layout
-    H, K, P = W2.shape
+    P, H, K = W2.shape
+    F = W1.shape[2]
     dtype = X.dtype
     block = _network.SAMPLE_BLOCK if block is None else block
     scale = dtype.type(1.0 / (w.sum() * K))
-    sq = np.zeros((K, P), dtype)
-    gW1 = np.zeros_like(W1)
-    gb1 = np.zeros((H, P), dtype)
-    gW2 = np.zeros((H, K, P), dtype)
-    gb2 = np.zeros((K, P), dtype)
-    b1_row = b1.reshape(H * P)
+    sq = np.zeros((P, K), dtype)
+    gW1 = np.zeros((P * H, F), dtype)
+    gb1 = np.zeros((P, H), dtype)
+    gW2 = np.zeros((P, H, K), dtype)
+    gb2 = np.zeros((P, K), dtype)
+    W1_rows = W1.reshape(P * H, F)
     for i in range(0, X.shape[0], block):
         Xb = X[i : i + block]
-        Z = Xb @ W1
-        Z += b1_row
+        Zt = W1_rows @ Xb.T
         row_pass(
-            Z,
-            Y[i : i + block],
+            Zt,
+            np.ascontiguousarray(Y[i : i + block].T),
             w[i : i + block],
+            b1,
             W2,
             b2,
             codes[0],
@@ -523,24 +568,30 @@ def squared_errors_and_gradients(layout, X, Y, w, codes, scratch, block=None):
             sq,
             *scratch.buffers(),
         )
-        gW1 += Xb.T @ Z
-    return sq, gW1, gb1, gW2, gb2
+        gW1 += Zt @ Xb
+    return sq, gW1.reshape(P, H, F), gb1, gW2, gb2
 
 
 def population_predict(layout, X, codes, scratch, block=None):
-    """Outputs of all members: shape ``(n_samples, K, P)``."""
+    """Outputs of all members: shape ``(P, n_samples, K)``."""
     W1, b1, W2, b2 = layout
-    H, K, P = W2.shape
+    P, H, K = W2.shape
     block = _network.SAMPLE_BLOCK if block is None else block
-    out = np.empty((X.shape[0], K, P), X.dtype)
-    b1_row = b1.reshape(H * P)
+    out = np.empty((P, K, X.shape[0]), X.dtype)
+    W1_rows = W1.reshape(P * H, W1.shape[2])
     for i in range(0, X.shape[0], block):
-        Z = X[i : i + block] @ W1
-        Z += b1_row
+        Zt = W1_rows @ X[i : i + block].T
         predict_pass(
-            Z, W2, b2, codes[0], codes[1], out[i : i + block], *scratch.buffers()
+            Zt,
+            b1,
+            W2,
+            b2,
+            codes[0],
+            codes[1],
+            out[:, :, i : i + block],
+            *scratch.buffers(),
         )
-    return out
+    return out.transpose(0, 2, 1)
 
 
 class SingleNetworkKernel:
@@ -553,7 +604,7 @@ class SingleNetworkKernel:
     def __init__(self, network, dtype):
         self.codes = tuple(CODES[act.name] for act in network.activations)
         _, n_hidden, n_outputs = network.layer_sizes
-        self.scratch = Scratch(n_hidden, n_outputs, 1, dtype)
+        self.scratch = Scratch(n_hidden, n_outputs, dtype)
         self._ones = np.empty(0, dtype)
 
     def _weights(self, sample_weight, n_samples, dtype):
@@ -571,16 +622,18 @@ class SingleNetworkKernel:
             single_layout(coefs, intercepts), X, Y, w, self.codes, self.scratch
         )
         w_sum = w.sum()
-        mse = sq[:, 0] / w_sum
+        mse = sq[0] / w_sum
         loss = 0.5 * mse.mean()
-        coef_grads = [gW1, gW2[:, :, 0]]
+        coef_grads = [np.ascontiguousarray(gW1[0].T), gW2[0]]
         if alpha:
             penalty = sum((W * W).sum() for W in coefs)
             loss = loss + 0.5 * alpha * penalty / w_sum
             for g, W in zip(coef_grads, coefs):
                 g += (alpha / w_sum) * W
-        return loss, coef_grads, [gb1[:, 0], gb2[:, 0]], np.sqrt(mse)
+        return loss, coef_grads, [gb1[0], gb2[0]], np.sqrt(mse)
 
     def predict(self, coefs, intercepts, X):
         layout = single_layout(coefs, intercepts)
-        return population_predict(layout, X, self.codes, self.scratch)[:, :, 0]
+        return np.ascontiguousarray(
+            population_predict(layout, X, self.codes, self.scratch)[0]
+        )

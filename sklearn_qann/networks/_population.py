@@ -20,30 +20,21 @@ from threadpoolctl import threadpool_limits
 from . import _fused
 from ._solvers import DIVERGENCE_FACTOR, TrainHistory
 
-#: Members trained together by one thread: wide enough for the compiled loops
-#: and the products to run at full width, narrow enough that a chunk's hidden
-#: activations stay in cache (measured by ``benchmarks/bench_population.py``).
-CHUNK = 16
+#: Members trained together by one thread. Wider chunks make wider products
+#: and share an epoch's Python work among more members; the row pass works
+#: one member at a time, so only the pre-activations (``CHUNK * H`` rows)
+#: grow. 32 was about 12 % faster than 16 per member-epoch on the 2-core
+#: machine (``benchmarks/bench_population.py``).
+CHUNK = 32
 
 
 def _penalty(layout):
     W1, _, W2, _ = layout
-    F = W1.shape[0]
-    H, K, P = W2.shape
-    return (W1.reshape(F, H, P) ** 2).sum(axis=(0, 1)) + (W2**2).sum(axis=(0, 1))
+    return (W1**2).sum(axis=(1, 2)) + (W2**2).sum(axis=(1, 2))
 
 
 def _select(layout, keep):
-    W1, b1, W2, b2 = layout
-    F = W1.shape[0]
-    H, K, P = W2.shape
-    W1 = W1.reshape(F, H, P)[:, :, keep]
-    return (
-        np.ascontiguousarray(W1).reshape(F, H * len(keep)),
-        np.ascontiguousarray(b1[:, keep]),
-        np.ascontiguousarray(W2[:, :, keep]),
-        np.ascontiguousarray(b2[:, keep]),
-    )
+    return tuple(np.ascontiguousarray(part[keep]) for part in layout)
 
 
 def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
@@ -61,7 +52,7 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
     alpha = np.asarray(alphas, dtype=np.float64)
     histories = [TrainHistory() for _ in range(P)]
     results = [None] * P
-    scratch = _fused.Scratch(n_hidden, n_outputs, P, dtype)
+    scratch = _fused.Scratch(n_hidden, n_outputs, dtype)
     tol, patience = config.tol, config.n_iter_no_change
 
     def finish(local, params_layout, converged):
@@ -75,8 +66,8 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
         sq, gW1, gb1, gW2, gb2 = _fused.squared_errors_and_gradients(
             layout, X, Y, w, codes, scratch
         )
-        mse = sq / w_sum  # (K, P)
-        loss = 0.5 * mse.mean(axis=0)
+        mse = sq / w_sum  # (P, K)
+        loss = 0.5 * mse.mean(axis=1)
         penalised = bool(np.any(a))
         if penalised:
             loss = loss + 0.5 * a * _penalty(layout) / w_sum
@@ -86,31 +77,20 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
         ref = np.array([histories[p].reference_loss for p in ids])
         blown = ~(loss <= DIVERGENCE_FACTOR * np.maximum(ref, 1.0))
 
-        W1, b1, W2, b2 = layout
-        F = W1.shape[0]
-        n_live = len(ids)
         if penalised:
-            s = (a / w_sum).astype(dtype)
-            gW1 = gW1 + (W1.reshape(F, n_hidden, n_live) * s).reshape(gW1.shape)
-            gW2 = gW2 + W2 * s
+            s = (a / w_sum).astype(dtype)[:, None, None]
+            gW1 = gW1 + layout[0] * s
+            gW2 = gW2 + layout[2] * s
         step = rate.astype(dtype)
-        new = (
-            (
-                W1.reshape(F, n_hidden, n_live)
-                - step * gW1.reshape(F, n_hidden, n_live)
-            ).reshape(W1.shape),
-            b1 - step * gb1,
-            W2 - step * gW2,
-            b2 - step * gb2,
+        new = tuple(
+            part - step.reshape((-1,) + (1,) * (part.ndim - 1)) * grad
+            for part, grad in zip(layout, (gW1, gb1, gW2, gb2))
         )
-        finite = (
-            np.isfinite(new[0].reshape(F, n_hidden, n_live)).all(axis=(0, 1))
-            & np.isfinite(new[1]).all(axis=0)
-            & np.isfinite(new[2]).all(axis=(0, 1))
-            & np.isfinite(new[3]).all(axis=0)
-        )
+        finite = np.ones(len(ids), dtype=bool)
+        for part in new:
+            finite &= np.isfinite(part.reshape(len(ids), -1)).all(axis=1)
         rmse = np.sqrt(mse)
-        done = np.zeros(n_live, dtype=bool)
+        done = np.zeros(len(ids), dtype=bool)
         # Diverged on the loss: back to the weights before the last update.
         bad = np.flatnonzero(blown)
         for j in bad:
@@ -131,7 +111,7 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
             h.t += n_samples
             value = float(loss[j])
             h.loss_curve.append(value)
-            h.rmse_curve.append(rmse[:, j].astype(np.float64))
+            h.rmse_curve.append(rmse[j].astype(np.float64))
             # scikit-learn's rule, as _solvers._update_no_improvement.
             if value > h.best_loss - tol:
                 h.no_improvement_count += 1
@@ -153,7 +133,6 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
                 break
             layout, previous = _select(layout, keep), _select(previous, keep)
             ids = ids[keep]
-            scratch = _fused.Scratch(n_hidden, n_outputs, len(ids), dtype)
     return results
 
 

@@ -13,7 +13,7 @@ validated arrays, so a fit that differs in anything trains as usual.
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 import hashlib
 import threading
 
@@ -72,10 +72,21 @@ def lookup(estimator, X, Y, sample_weight):
     if fit is None:
         return None
     coefs, intercepts, history, converged = fit
-    # Copies: the same entry may serve several clones.
+    # Copies: the same entry may serve several clones. The curves' entries are
+    # never changed in place (later epochs only append), so copying the lists
+    # suffices, and costs far less than a deep copy of 5000 small arrays.
+    history = dataclasses.replace(
+        history,
+        loss_curve=list(history.loss_curve),
+        rmse_curve=list(history.rmse_curve),
+        validation_scores=list(history.validation_scores),
+        best_params=None
+        if history.best_params is None
+        else tuple([a.copy() for a in part] for part in history.best_params),
+    )
     return (
         [c.copy() for c in coefs],
         [b.copy() for b in intercepts],
-        copy.deepcopy(history),
+        history,
         converged,
     )

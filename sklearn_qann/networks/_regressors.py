@@ -37,6 +37,8 @@ from ._solvers import (
 PAPER_LEARNING_RATES = {"CANN": 0.0050233, "QANN": 0.0091494}
 
 _FIRST_ORDER = ("gd", "sgd", "adam")
+#: Constructor parameter names by class (see ``_get_param_names``).
+_PARAM_NAMES: dict = {}
 
 
 def _first_order_solver(estimator):
@@ -87,6 +89,16 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         "dtype": [StrOptions({"float32", "float64"}), None],
         "engine": [StrOptions({"auto", "fused", "numpy"})],
     }
+
+    @classmethod
+    def _get_param_names(cls):
+        # scikit-learn reads the names from the signature of __init__ on every
+        # get_params (about 0.3 ms), and clone, set_params and a swarm step's
+        # fits call it a dozen times a candidate; a class's names never change.
+        names = _PARAM_NAMES.get(cls)
+        if names is None:
+            names = _PARAM_NAMES[cls] = super()._get_param_names()
+        return names
 
     def __init__(
         self,
@@ -474,8 +486,6 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         """The fused kernel for this network, or None for the plain NumPy one."""
         if self.engine == "numpy":
             return None
-        if self.engine == "auto" and not _fused.pays(network):
-            return None
         if not _fused.supports(network):
             if self.engine == "fused":
                 raise ValueError(
@@ -703,8 +713,8 @@ _PARAMS_DOC = """
         (numba) passes that keep a block of rows in cache, for networks of one
         hidden layer with named activations; 'numpy' the plain NumPy kernels,
         the reference the fused ones equal to rounding (about 1e-12 relative
-        in float64); 'auto' the fused ones where they apply and are faster
-        (an activation other than relu and identity). A swarm step's
+        in float64); 'auto' the fused ones where they apply (they are faster
+        for every activation of the table), else NumPy's. A swarm step's
         population (:meth:`fit_population`) always trains fused.
 
     Attributes

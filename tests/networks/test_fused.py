@@ -30,7 +30,7 @@ def test_activate_matches_the_plain_value_and_derivative(name, dtype, rtol, atol
     )
     value, slope = _VALUE_AND_DERIVATIVE[name](z.copy())
     slope = np.ones_like(z) if slope is None else slope
-    scratch = _fused.Scratch(z.size, 1, 1, dtype)
+    scratch = _fused.Scratch(1, 1, dtype, rows=z.size)
     a, d = np.empty(z.size, dtype), np.empty(z.size, dtype)
     _fused.activate(
         _fused.CODES[name],
@@ -94,7 +94,7 @@ def test_blocked_pass_equals_one_block():
     X, Y = _data(n=500)
     network = Network((6, 5, 2), (get_activation("qrelu"), get_activation("qlinear")))
     coefs, intercepts = init_params(network, np.random.RandomState(0))
-    scratch = _fused.Scratch(5, 2, 1, np.float64)
+    scratch = _fused.Scratch(5, 2, np.float64)
     layout = _fused.single_layout(coefs, intercepts)
     w = np.ones(500)
     whole = _fused.squared_errors_and_gradients(layout, X, Y, w, (5, 6), scratch)
@@ -152,3 +152,12 @@ def test_bad_dtype_and_engine_are_named():
         QANNRegressor(dtype="float16").fit(X, Y)
     with pytest.raises(ValueError, match="'engine' parameter"):
         QANNRegressor(engine="cuda").fit(X, Y)
+
+
+@pytest.mark.parametrize("Net", [QANNRegressor, CANNRegressor])
+def test_auto_engine_is_fused_for_both_networks(Net):
+    X, Y = _data()
+    net = Net(max_iter=2)
+    network = net._network_for(X.shape[1], Y.shape[1])
+    assert isinstance(net._kernel(network, np.float64), _fused.SingleNetworkKernel)
+    assert Net(engine="numpy")._kernel(network, np.float64) is None

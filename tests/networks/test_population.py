@@ -96,3 +96,31 @@ def test_context_releases_its_fits_and_misses_other_data():
             is None
         )
     assert not _population_cache._ENTRIES
+
+
+def test_each_restored_fit_owns_its_history():
+    X, Y = _data()
+    net = QANNRegressor(max_iter=5, tol=0, random_state=0)
+    with net.prefit_population([{"alpha": 0.0}], [(X, Y)]):
+        first = _population_cache.lookup(net, X, Y, None)
+        first[2].loss_curve.append(-1.0)
+        first[2].rmse_curve.append(np.zeros(2))
+        first[0][0][:] = 0.0
+        second = _population_cache.lookup(net, X, Y, None)
+    assert len(second[2].loss_curve) == 5
+    assert len(second[2].rmse_curve) == 5
+    assert np.any(second[0][0] != 0.0)
+
+
+class _WiderQANN(QANNRegressor):
+    def __init__(self, *, extra=1, max_iter=200):
+        super().__init__(max_iter=max_iter)
+        self.extra = extra
+
+
+def test_parameter_names_are_cached_per_class():
+    # The names are cached by class: a subclass gets its own.
+    assert "extra" not in QANNRegressor().get_params()
+    assert sorted(_WiderQANN().get_params()) == ["extra", "max_iter"]
+    assert "extra" not in CANNRegressor().get_params()
+    assert clone(QANNRegressor(alpha=0.5)).alpha == 0.5
