@@ -45,8 +45,14 @@ fig.suptitle(
 fig.tight_layout()
 
 # %%
-# Save next to this script; ``plt.show()`` when run interactively.
-out = Path(__file__).with_suffix(".png")
+# Save next to this script (in the working folder where there is no
+# ``__file__``, as in the documentation build); ``plt.show()`` when run
+# interactively.
+out = (
+    Path(__file__).with_suffix(".png")
+    if "__file__" in globals()
+    else Path("plot_activations.png")
+)
 fig.savefig(out, dpi=110)
 print(f"saved {out}")
 if plt.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo"):

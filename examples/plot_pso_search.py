@@ -93,6 +93,10 @@ ax0.legend(loc="lower right")
 fig.colorbar(sc, ax=ax0, label="CV RMSE")
 ax1.plot(steps, -search.convergence_curve_, "o-")
 ax1.set(xlabel="iteration", ylabel="best CV RMSE so far", title="convergence")
-out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "plot_pso_search.png")
+out = (
+    os.path.join(os.path.dirname(os.path.abspath(__file__)), "plot_pso_search.png")
+    if "__file__" in globals()
+    else "plot_pso_search.png"
+)
 fig.savefig(out, dpi=120)
 print(f"figure written to {out}")

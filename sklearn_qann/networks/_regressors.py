@@ -732,7 +732,7 @@ _PARAMS_DOC = """
         penalty) at each epoch since the weights were initialised: with
         ``warm_start`` or ``partial_fit`` it grows over the calls, as
         MLPRegressor's, and is longer than ``n_iter_``.
-    rmse_curve_ : ndarray of shape (len(loss_curve_), n_outputs_)
+    rmse_curve_ : ndarray of shape (n_epochs, n_outputs)
         Training RMSE of each output at each epoch, in the units of ``y``:
         the paper's per-target cost curves.
     validation_scores_ : list of float or None
@@ -765,11 +765,11 @@ _PARAMS_DOC = """
         network learned nothing for that output, typically after too large a
         learning rate on unscaled data killed its hidden units. ``fit`` then
         warns with a ConvergenceWarning naming the cause and the remedy.
-    collapsed_outputs_ : ndarray of bool of shape (n_outputs_,)
+    collapsed_outputs_ : ndarray of bool of shape (n_outputs,)
         Which outputs collapsed.
     n_features_in_ : int
         Number of features seen during fit.
-    feature_names_in_ : ndarray of shape (n_features_in_,)
+    feature_names_in_ : ndarray of shape (n_features_in,)
         Names of the features, when X has string column names.
 """
 
