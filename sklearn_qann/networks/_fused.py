@@ -329,6 +329,37 @@ def _dot(a, b, m):
     return acc
 
 
+@njit(**_REDUCE)
+def _backward_two(delta, d, a, do0, do1, w0, w1, m):
+    """The hidden deltas of a unit with two outputs, in one pass.
+
+    Writes ``delta = (w0 do0 + w1 do1) d`` and returns its sum and the two
+    output weights' gradients ``sum a do0`` and ``sum a do1``.
+    """
+    zero = w0 - w0
+    g_b, g_0, g_1 = zero, zero, zero
+    for i in range(m):
+        x = (w0 * do0[i] + w1 * do1[i]) * d[i]
+        delta[i] = x
+        g_b += x
+        g_0 += a[i] * do0[i]
+        g_1 += a[i] * do1[i]
+    return g_b, g_0, g_1
+
+
+@njit(**_REDUCE)
+def _backward_one(delta, d, a, do0, w0, m):
+    """As :func:`_backward_two`, for a single output."""
+    zero = w0 - w0
+    g_b, g_0 = zero, zero
+    for i in range(m):
+        x = w0 * do0[i] * d[i]
+        delta[i] = x
+        g_b += x
+        g_0 += a[i] * do0[i]
+    return g_b, g_0
+
+
 @njit(inline="always", **_OPTIONS)
 def _forward_block(
     Zt, p, s0, m, b1, W2, b2, hidden_code, output_code,
@@ -351,6 +382,12 @@ def _forward_block(
             hidden_code, z, a[:m], D[h, :m],
             ints, powers, c, bias, bits,
         )  # fmt: skip
+        if K == 2:  # the study's (mass, inertia): one pass over a
+            w0, w1, zo0, zo1 = W2[p, h, 0], W2[p, h, 1], Zo[0], Zo[1]
+            for i in range(m):
+                zo0[i] += w0 * a[i]
+                zo1[i] += w1 * a[i]
+            continue
         for k in range(K):
             wk = W2[p, h, k]
             zo = Zo[k]
@@ -421,6 +458,20 @@ def row_pass(
                 gb2[p, k] += _sum(do, m)
             for h in range(H):
                 delta = Zt[p * H + h, s0 : s0 + m]
+                # One or two outputs (the usual cases): one fused pass.
+                if K == 2:
+                    g_b, g_0, g_1 = _backward_two(
+                        delta, D[h], A[h], Do[0], Do[1], W2[p, h, 0], W2[p, h, 1], m
+                    )
+                    gb1[p, h] += g_b
+                    gW2[p, h, 0] += g_0
+                    gW2[p, h, 1] += g_1
+                    continue
+                if K == 1:
+                    g_b, g_0 = _backward_one(delta, D[h], A[h], Do[0], W2[p, h, 0], m)
+                    gb1[p, h] += g_b
+                    gW2[p, h, 0] += g_0
+                    continue
                 w0, do = W2[p, h, 0], Do[0]
                 for i in range(m):
                     delta[i] = w0 * do[i]

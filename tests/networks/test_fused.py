@@ -63,9 +63,15 @@ def test_kernel_constants_refuse_other_dtypes():
     ],
 )
 @pytest.mark.parametrize("weighted", [False, True])
-def test_single_network_gradients_equal_the_plain_kernels(hidden, output, weighted):
+@pytest.mark.parametrize("n_outputs", [1, 2, 3])  # the one- and two-output passes
+def test_single_network_gradients_equal_the_plain_kernels(
+    hidden, output, weighted, n_outputs
+):
     X, Y = _data()
-    network = Network((6, 7, 2), (get_activation(hidden), get_activation(output)))
+    Y = np.column_stack([Y, Y[:, 0] * Y[:, 1]])[:, :n_outputs]
+    network = Network(
+        (6, 7, n_outputs), (get_activation(hidden), get_activation(output))
+    )
     coefs, intercepts = init_params(network, np.random.RandomState(0))
     sw = np.random.default_rng(1).uniform(0.5, 2, X.shape[0]) if weighted else None
     kernel = _fused.SingleNetworkKernel(network, np.float64)
