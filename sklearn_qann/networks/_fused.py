@@ -564,7 +564,9 @@ def single_layout(coefs, intercepts):
     return coefs[0].T[None], intercepts[0][None], coefs[1][None], intercepts[1][None]
 
 
-def squared_errors_and_gradients(layout, X, Y, w, codes, scratch, block=None):
+def squared_errors_and_gradients(
+    layout, X, Y, w, codes, scratch, block=None, w_sum=None
+):
     """Weighted squared residual sums and the unpenalised gradients of all members.
 
     Parameters
@@ -580,6 +582,9 @@ def squared_errors_and_gradients(layout, X, Y, w, codes, scratch, block=None):
     block : int, default=None
         Samples per wide product, so that memory holds ``block * H * P``
         values (None: :data:`._network.SAMPLE_BLOCK`).
+    w_sum : float, default=None
+        ``w.sum()``, when the caller has it already (every epoch of a fit
+        trains on the same weights).
 
     Returns
     -------
@@ -593,7 +598,8 @@ def squared_errors_and_gradients(layout, X, Y, w, codes, scratch, block=None):
     F = W1.shape[2]
     dtype = X.dtype
     block = _network.SAMPLE_BLOCK if block is None else block
-    scale = dtype.type(1.0 / (w.sum() * K))
+    w_sum = w.sum() if w_sum is None else w_sum
+    scale = dtype.type(1.0 / (w_sum * K))
     sq = np.zeros((P, K), dtype)
     gW1 = np.zeros((P * H, F), dtype)
     gb1 = np.zeros((P, H), dtype)
@@ -669,10 +675,16 @@ class SingleNetworkKernel:
         self, network, coefs, intercepts, X, Y, *, sample_weight=None, alpha=0.0
     ):
         w = self._weights(sample_weight, X.shape[0], X.dtype)
-        sq, gW1, gb1, gW2, gb2 = squared_errors_and_gradients(
-            single_layout(coefs, intercepts), X, Y, w, self.codes, self.scratch
-        )
         w_sum = w.sum()
+        sq, gW1, gb1, gW2, gb2 = squared_errors_and_gradients(
+            single_layout(coefs, intercepts),
+            X,
+            Y,
+            w,
+            self.codes,
+            self.scratch,
+            w_sum=w_sum,
+        )
         mse = sq[0] / w_sum
         loss = 0.5 * mse.mean()
         coef_grads = [np.ascontiguousarray(gW1[0].T), gW2[0]]

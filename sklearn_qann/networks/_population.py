@@ -43,7 +43,8 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
     _, n_hidden, _ = network.layer_sizes
     dtype = X.dtype
     codes = tuple(_fused.CODES[act.name] for act in network.activations)
-    w_sum = float(w.sum())
+    w_total = w.sum()  # in X's dtype, as the kernel would sum it
+    w_sum = float(w_total)
     P = len(inits)
     layout = _fused.to_layout([c for c, _ in inits], [b for _, b in inits])
     previous = layout
@@ -64,7 +65,7 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
     for epoch in range(1, config.max_iter + 1):
         a, rate = alpha[ids], lr[ids]
         sq, gW1, gb1, gW2, gb2 = _fused.squared_errors_and_gradients(
-            layout, X, Y, w, codes, scratch
+            layout, X, Y, w, codes, scratch, w_sum=w_total
         )
         mse = sq / w_sum  # (P, K)
         loss = 0.5 * mse.mean(axis=1)
