@@ -20,11 +20,19 @@ the ratios with this module's functions.
 Run::
 
     python benchmarks/bench_accuracy.py [--datasets robot,friedman1,diabetes]
+        [--triples N] [--params JSON]
+
+``--triples N`` repeats the comparison over seeds ``0 .. 3N - 1`` in N
+disjoint triples (each network's best of 3 against MLPRegressor's best of
+the same 3), to show how much of a ratio is seed noise. ``--params`` sets
+parameters of the package's networks (not of MLPRegressor), for instance
+``'{"max_iter": 300}'`` or ``'{"hidden_activation": "relu"}'``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 import warnings
 
@@ -60,23 +68,30 @@ def load(name):
     return X_tr, y_tr, X_val, y_val
 
 
-def make_estimator(name, seed):
+def make_estimator(name, seed, params=None):
     if name == "MLPRegressor":
         net = MLPRegressor(
             hidden_layer_sizes=(20,), solver="lbfgs", max_iter=5000, random_state=seed
         )
     else:
         Net = {"QANNRegressor": QANNRegressor, "CANNRegressor": CANNRegressor}[name]
-        net = Net(solver="lbfgs", max_iter=5000, random_state=seed)
+        net = Net(
+            **{
+                "solver": "lbfgs",
+                "max_iter": 5000,
+                "random_state": seed,
+                **(params or {}),
+            }
+        )
     return TransformedTargetRegressor(
         regressor=make_pipeline(StandardScaler(), net), transformer=StandardScaler()
     )
 
 
-def fit_and_score(estimator_name, data, seed):
+def fit_and_score(estimator_name, data, seed, params=None):
     """Validation RMSE per target and fit time of one seed."""
     X_tr, y_tr, X_val, y_val = data
-    model = make_estimator(estimator_name, seed)
+    model = make_estimator(estimator_name, seed, params)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         start = time.perf_counter()
@@ -88,12 +103,12 @@ def fit_and_score(estimator_name, data, seed):
     return np.sqrt(np.mean(residual**2, axis=0)), elapsed
 
 
-def compare(dataset, estimators=ESTIMATORS, seeds=SEEDS, n_jobs=None):
+def compare(dataset, estimators=ESTIMATORS, seeds=SEEDS, n_jobs=None, params=None):
     """``{estimator: (best RMSE per target, mean fit time)}`` on one data set."""
     data = load(dataset)
     jobs = [(name, seed) for name in estimators for seed in seeds]
     results = Parallel(n_jobs=n_jobs)(
-        delayed(fit_and_score)(name, data, seed) for name, seed in jobs
+        delayed(fit_and_score)(name, data, seed, params) for name, seed in jobs
     )
     table = {}
     for name in estimators:
@@ -109,19 +124,30 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--datasets", default="robot,friedman1,diabetes")
     parser.add_argument("--n-jobs", type=int, default=-1)
+    parser.add_argument("--triples", type=int, default=1)
+    parser.add_argument("--params", type=json.loads, default=None)
     args = parser.parse_args(argv)
     print(
         "validation RMSE of each target, best of seeds 0-2, as a ratio to "
         "MLPRegressor's; mean fit time in s"
     )
-    print(f"{'data':<10} {'estimator':<14} {'ratio to MLP':<22} {'fit s':>7}")
+    print(f"{'data':<14} {'estimator':<14} {'ratio to MLP':<22} {'fit s':>7}")
+    if args.params:
+        print(f"the package's networks with {args.params}")
     tables = {}
     for dataset in args.datasets.split(","):
-        table = tables[dataset] = compare(dataset, n_jobs=args.n_jobs)
-        base = table["MLPRegressor"][0]
-        for name, (rmse, seconds) in table.items():
-            ratio = " ".join(f"{r:.3f}" for r in rmse / base)
-            print(f"{dataset:<10} {name:<14} {ratio:<22} {seconds:>7.2f}")
+        for triple in range(args.triples):
+            seeds = tuple(range(3 * triple, 3 * triple + 3))
+            table = tables[dataset, seeds] = compare(
+                dataset, seeds=seeds, n_jobs=args.n_jobs, params=args.params
+            )
+            base = table["MLPRegressor"][0]
+            label = (
+                dataset if args.triples == 1 else f"{dataset} {seeds[0]}-{seeds[-1]}"
+            )
+            for name, (rmse, seconds) in table.items():
+                ratio = " ".join(f"{r:.3f}" for r in rmse / base)
+                print(f"{label:<14} {name:<14} {ratio:<22} {seconds:>7.2f}")
     return tables
 
 

@@ -9,9 +9,12 @@
    (float64 and ``dtype="float32"``) and one candidate at a time, against
    50 x 300 MLPRegressor epochs (target: at most 0.1x).
 3. Paper scale: the paper's search for one network (50 x 100 x 5000 epochs)
-   extrapolated from a scaled-down run (``--iterations`` steps of
-   ``--epochs`` epochs) with ``tol=0`` (every candidate runs all its epochs,
-   an upper bound); ``--full`` runs the real search instead (target: 20 min).
+   extrapolated from scaled-down runs with ``tol=0`` (every candidate runs
+   all its epochs, an upper bound): ``--iterations`` steps of ``--epochs``
+   epochs and of a third as many give a step's fixed cost ``a`` (cloning,
+   validation, scoring, the swarm) and its cost per epoch ``b``, and the
+   paper's search costs ``100 * (a + 5000 b)``; ``--full`` runs the real
+   search instead (target: 20 min).
 4. Memory: peak resident memory of the process after the searches (target:
    at most 2 GB).
 
@@ -126,20 +129,30 @@ def main(argv=None):
         "population, float32": (True, "float32"),
         "one at a time, float64": (False, None),
     }
-    times = {
-        name: timed_search(population, X, Y, args.epochs, steps, dtype)[0] / steps
-        for name, (population, dtype) in runs.items()
-    }
+    short = max(args.epochs // 3, 1)
+    times, models = {}, {}
+    for name, (population, dtype) in runs.items():
+        t_long = timed_search(population, X, Y, args.epochs, steps, dtype)[0] / steps
+        t_short = timed_search(population, X, Y, short, steps, dtype)[0] / steps
+        per_epoch_cost = max(t_long - t_short, 0.0) / (args.epochs - short)
+        times[name] = t_long
+        models[name] = (max(t_long - per_epoch_cost * args.epochs, 0.0), per_epoch_cost)
     print(
         f"2. Swarm step, 50 x {args.epochs} epochs, n_jobs=-1 "
         f"(MLP: 50 x {args.epochs} epochs = {mlp_step:.2f} s)"
     )
     for name, t in times.items():
         print(f"   {name:<24} {t:7.2f} s  {t / mlp_step:5.3f}x")
-    print("3. Paper search (50 x 100 x 5000 epochs), extrapolated:")
-    for name, t in times.items():
-        paper = t / (50 * args.epochs) * 50 * 100 * 5000
-        print(f"   {name:<24} {paper / 60:7.1f} min")
+    print(
+        "3. Paper search (50 x 100 x 5000 epochs), extrapolated from steps of "
+        f"{short} and {args.epochs} epochs as a + b * epochs per step:"
+    )
+    for name, (fixed, per_epoch_cost) in models.items():
+        paper = 100 * (fixed + 5000 * per_epoch_cost)
+        print(
+            f"   {name:<24} {paper / 60:7.1f} min  "
+            f"(a = {fixed:.2f} s, b = {per_epoch_cost * 1e3:.2f} ms)"
+        )
     if args.full:
         t_full, _ = timed_search(True, X, Y, 5000, 100, args.full_dtype)
         print(f"   full run ({args.full_dtype or 'float64'}): {t_full / 60:.1f} min")

@@ -51,16 +51,35 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
     ids = np.arange(P)  # original index of each live member
     lr = np.asarray(learning_rates, dtype=np.float64)
     alpha = np.asarray(alphas, dtype=np.float64)
-    histories = [TrainHistory() for _ in range(P)]
-    results = [None] * P
     scratch = _fused.Scratch(n_hidden, n_outputs, dtype)
     tol, patience = config.tol, config.n_iter_no_change
+    # Every member's record, by original index: the epoch loop does array
+    # work only, and the histories are built when a member leaves.
+    losses = np.empty((config.max_iter, P))
+    rmses = np.empty((config.max_iter, P, n_outputs))
+    best_loss = np.full(P, np.inf)
+    no_improvement = np.zeros(P, dtype=np.int64)
+    n_iter = np.zeros(P, dtype=np.int64)
+    reference = np.empty(P)
+    diverged_epoch = [None] * P
+    results = [None] * P
 
     def finish(local, params_layout, converged):
         for j in local:
             p = ids[j]
             coefs, intercepts = _fused.member(params_layout, j)
-            results[p] = (coefs, intercepts, histories[p], converged)
+            n = int(n_iter[p])
+            history = TrainHistory(
+                loss_curve=losses[:n, p].tolist(),
+                rmse_curve=list(rmses[:n, p].copy()),
+                best_loss=float(best_loss[p]),
+                no_improvement_count=int(no_improvement[p]),
+                n_iter=n,
+                t=n * n_samples,
+                diverged_epoch=diverged_epoch[p],
+                reference_loss=float(reference[p]),
+            )
+            results[p] = (coefs, intercepts, history, converged)
 
     for epoch in range(1, config.max_iter + 1):
         a, rate = alpha[ids], lr[ids]
@@ -72,11 +91,10 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
         penalised = bool(np.any(a))
         if penalised:
             loss = loss + 0.5 * a * _penalty(layout) / w_sum
+        loss = loss.astype(np.float64)
         if epoch == 1:
-            for j, p in enumerate(ids):
-                histories[p].reference_loss = float(loss[j])
-        ref = np.array([histories[p].reference_loss for p in ids])
-        blown = ~(loss <= DIVERGENCE_FACTOR * np.maximum(ref, 1.0))
+            reference[ids] = loss
+        blown = ~(loss <= DIVERGENCE_FACTOR * np.maximum(reference[ids], 1.0))
 
         if penalised:
             s = (a / w_sum).astype(dtype)[:, None, None]
@@ -90,38 +108,29 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
         finite = np.ones(len(ids), dtype=bool)
         for part in new:
             finite &= np.isfinite(part.reshape(len(ids), -1)).all(axis=1)
-        rmse = np.sqrt(mse)
-        done = np.zeros(len(ids), dtype=bool)
         # Diverged on the loss: back to the weights before the last update.
         bad = np.flatnonzero(blown)
         for j in bad:
-            histories[ids[j]].diverged_epoch = epoch
+            diverged_epoch[ids[j]] = epoch
         finish(bad, previous, False)
-        done[bad] = True
         # Diverged on the update: keep the weights whose loss was sane.
         bad = np.flatnonzero(~blown & ~finite)
         for j in bad:
-            histories[ids[j]].diverged_epoch = epoch
+            diverged_epoch[ids[j]] = epoch
         finish(bad, layout, False)
-        done[bad] = True
+        done = blown | ~finite
 
-        converged = []
-        for j in np.flatnonzero(~done):
-            h = histories[ids[j]]
-            h.n_iter = epoch
-            h.t += n_samples
-            value = float(loss[j])
-            h.loss_curve.append(value)
-            h.rmse_curve.append(rmse[j].astype(np.float64))
-            # scikit-learn's rule, as _solvers._update_no_improvement.
-            if value > h.best_loss - tol:
-                h.no_improvement_count += 1
-            else:
-                h.no_improvement_count = 0
-            if value < h.best_loss:
-                h.best_loss = value
-            if h.no_improvement_count > patience:
-                converged.append(j)
+        live = np.flatnonzero(~done)
+        p = ids[live]
+        value = loss[live]
+        n_iter[p] = epoch
+        losses[epoch - 1, p] = value
+        rmses[epoch - 1, p] = np.sqrt(mse[live])
+        # scikit-learn's rule, as _solvers._update_no_improvement.
+        stale = value > best_loss[p] - tol
+        no_improvement[p] = np.where(stale, no_improvement[p] + 1, 0)
+        best_loss[p] = np.minimum(best_loss[p], value)
+        converged = live[no_improvement[p] > patience]
         previous, layout = layout, new
         finish(converged, layout, True)
         done[converged] = True

@@ -9,6 +9,7 @@ from contextlib import nullcontext
 
 import numpy as np
 from joblib import parallel_config
+from joblib.parallel import ThreadingBackend
 from sklearn.base import is_classifier
 from sklearn.model_selection import check_cv
 from sklearn.model_selection._search import BaseSearchCV
@@ -28,6 +29,22 @@ __all__ = [
     "PAPER_PSO_SETTINGS",
     "paper_learning_rate_search",
 ]
+
+
+class _PrefitThreads(ThreadingBackend):
+    """joblib's threading backend, sequential while every fit was prefit.
+
+    A clone whose fit the population trained ahead restores it in about a
+    millisecond; joblib polls its thread pool every 10 ms, which cost a
+    300-epoch swarm step of 50 candidates about 0.17 s. Such a step runs in
+    the calling thread; a step with fits left to train keeps the threads.
+    """
+
+    all_prefit = False
+
+    def effective_n_jobs(self, n_jobs):
+        return 1 if self.all_prefit else super().effective_n_jobs(n_jobs)
+
 
 #: The swarm of Numbi et al. (2025), Section 3.1: 50 particles, initial
 #: velocities scaled by 0.5, 100 iterations. The paper gives no inertia or
@@ -364,16 +381,19 @@ class PSOSearchCV(BaseSearchCV):
         # hashes, nor y, from which scikit-learn < 1.8 builds the CV splitter
         # inside fit only: keep them for this fit.
         population = self._uses_population(params)
+        backend = _PrefitThreads() if population else None
         self._pso_run = {
             "restored": None,
             "all": None,
             "data": {"X": X, "y": y, "params": params, "population": population},
+            "backend": backend,
         }
         try:
             # BaseSearchCV makes its Parallel before the search starts: the
-            # backend is chosen here. Threads, so that the fits see the
-            # population's prefit results (and restoring one costs little).
-            with parallel_config(backend="threading") if population else nullcontext():
+            # backend is chosen here. Threads (or the calling thread, see
+            # _PrefitThreads), so that the fits see the population's prefit
+            # results.
+            with parallel_config(backend=backend) if population else nullcontext():
                 super().fit(X, y, **params)
         finally:
             self.__dict__.pop("_pso_run", None)
@@ -559,8 +579,15 @@ class PSOSearchCV(BaseSearchCV):
             # The frozen folds, drawn here on the first step.
             for train, _ in self._pso_run["frozen"].split(X, y)
         ]
-        with self.estimator.prefit_population(candidates, folds, n_jobs=self.n_jobs):
-            yield
+        backend = self._pso_run["backend"]
+        with self.estimator.prefit_population(
+            candidates, folds, n_jobs=self.n_jobs
+        ) as n_prefit:
+            backend.all_prefit = n_prefit == len(candidates) * len(folds)
+            try:
+                yield
+            finally:
+                backend.all_prefit = False
 
     def _evaluate_step(self, evaluate_candidates, candidates, more, search_ctx):
         if search_ctx is None:

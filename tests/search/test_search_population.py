@@ -1,5 +1,6 @@
 """PSOSearchCV's population path against its one-at-a-time path."""
 
+import threading
 import warnings
 
 import numpy as np
@@ -96,3 +97,44 @@ def test_population_rejects_non_boolean():
     X, Y = _data()
     with pytest.raises(ValueError, match="'population' parameter"):
         _search("yes").fit(X, Y)
+
+
+class _ThreadRecordingQANN(QANNRegressor):
+    """Records the thread of every ``fit`` call."""
+
+    threads = []
+
+    def fit(self, X, y, sample_weight=None):
+        type(self).threads.append(threading.get_ident())
+        return super().fit(X, y, sample_weight=sample_weight)
+
+
+@pytest.mark.parametrize(
+    "hidden, in_caller",
+    # (20,): every fit prefit, restored in the calling thread; (4, 4): the
+    # fused kernels take one hidden layer only, so the fits train on threads.
+    [((20,), True), ((4, 4), False)],
+)
+def test_prefit_steps_run_in_the_calling_thread(hidden, in_caller):
+    X, Y = _data()
+    _ThreadRecordingQANN.threads = []
+    search = PSOSearchCV(
+        _ThreadRecordingQANN(hidden_layer_sizes=hidden, max_iter=20, random_state=0),
+        {"learning_rate_init": Real(1e-3, 0.1, prior="log-uniform")},
+        n_particles=8,
+        n_iterations=2,
+        cv=KFold(2, shuffle=True, random_state=0),
+        n_jobs=2,
+        refit=False,
+        random_state=0,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        search.fit(X, Y)
+    threads = _ThreadRecordingQANN.threads
+    assert len(threads) == 8 * 2 * 2
+    caller = threading.get_ident()
+    if in_caller:
+        assert set(threads) == {caller}
+    else:
+        assert caller not in threads
