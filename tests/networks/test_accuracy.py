@@ -19,16 +19,17 @@ _spec.loader.exec_module(bench)
 
 # On load_diabetes (331 noisy training rows) every network overfits: the
 # validation RMSE of MLPRegressor's default fit is above the target's standard
-# deviation. The QANN overfits more (1.18x): its validation error is above
-# MLPRegressor's at every iteration budget from 1000 up and every alpha up to
-# 0.1, and the alpha >= 1 that would fix it costs the noise-free robot fit
-# 5-10x (docs/networks.md, "Accuracy at the defaults"). Strict: it fails the
-# day the QANN gets there.
+# deviation. The QANN overfits more (1.23x; 1.08-1.28x over five disjoint seed
+# triples): its smooth Q-ReLU units keep fitting the noise for all 5000
+# L-BFGS iterations, its validation error is above MLPRegressor's at every
+# iteration budget from 1000 up and every alpha up to 0.1, and the alpha >= 1
+# that would fix it costs the noise-free robot fit 5-10x (docs/networks.md,
+# "Accuracy at the defaults"). Strict: it fails the day the QANN gets there.
 _QANN_DIABETES = pytest.mark.xfail(
     strict=True,
     reason=(
         "issue 7, open: on load_diabetes the QANN's best-of-3 validation RMSE is "
-        "1.18x MLPRegressor's (it overfits this small noisy set more; no default "
+        "1.23x MLPRegressor's (it overfits this small noisy set more; no default "
         "found that fixes it without hurting the robot data, docs/networks.md); "
         "strict, so the test fails the day the ratio reaches 1.0"
     ),
