@@ -8,7 +8,13 @@ Mobile Car-Like Robots", *Mathematics* 13, 2856.
 import sys as _sys
 
 from . import networks, robot, search, study
-from .networks import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor, activations
+from .networks import (
+    PAPER_LEARNING_RATES,
+    CANNRegressor,
+    QANNRegressor,
+    activations,
+    wide_vector_cpu_features,
+)
 from .robot import (
     CarLikeRobotSimulator,
     identify_least_squares,
@@ -57,5 +63,6 @@ __all__ = [
     "search",
     "simulate",
     "study",
+    "wide_vector_cpu_features",
     "__version__",
 ]

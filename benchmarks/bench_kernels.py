@@ -1,0 +1,114 @@
+"""The fused kernels alone: the QANN's row pass and a population's training.
+
+Prints, for float32 and float64, the time per member of
+``_fused.row_pass`` (the 20-20-2 QANN, 16 members, 1000 samples) and the wall
+time per member-epoch of ``train_population`` (50 members, 300 epochs,
+``tol=0``) on one and on two threads. ``--compare-wide`` runs it
+``--repeats`` times in child processes, alternately with numba's default
+vector width and with 512-bit vectors
+(:func:`sklearn_qann.networks.wide_vector_cpu_features`), so that the two
+are compared on the same state of the machine.
+
+Run::
+
+    python benchmarks/bench_kernels.py [--compare-wide [--repeats 3]]
+"""
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from sklearn_qann.networks import _fused, wide_vector_cpu_features
+from sklearn_qann.networks._activations import get_activation
+from sklearn_qann.networks._network import Network, init_params
+from sklearn_qann.networks._population import train_population
+from sklearn_qann.networks._solvers import TrainConfig
+
+
+def best_time(func, reps=100, rounds=5):
+    func()
+    best = np.inf
+    for _ in range(rounds):
+        start = time.perf_counter()
+        for _ in range(reps):
+            func()
+        best = min(best, (time.perf_counter() - start) / reps)
+    return best
+
+
+def row_pass_time(dtype, P=16, H=20, K=2, n=1000):
+    rng = np.random.default_rng(0)
+    scratch = _fused.Scratch(H, K, dtype)
+    W2 = (rng.normal(size=(P, H, K)) / 4).astype(dtype)
+    b1, b2 = (
+        rng.normal(size=(P, H)).astype(dtype),
+        rng.normal(size=(P, K)).astype(dtype),
+    )
+    Z0 = rng.normal(size=(P * H, n)).astype(dtype)
+    Zt, Yt, w = Z0.copy(), rng.normal(size=(K, n)).astype(dtype), np.ones(n, dtype)
+    grads = [np.zeros(s, dtype) for s in ((P, H, K), (P, H), (P, K), (P, K))]
+    codes = (_fused.CODES["qrelu"], _fused.CODES["qlinear"])
+
+    def run():
+        np.copyto(Zt, Z0)
+        _fused.row_pass(
+            Zt, Yt, w, b1, W2, b2, *codes, dtype(1e-3), *grads, *scratch.buffers()
+        )
+
+    copy = best_time(lambda: np.copyto(Zt, Z0))
+    return (best_time(run) - copy) / P
+
+
+def population_time(dtype, n_threads, P=50, epochs=300):
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(1000, 20)).astype(dtype)
+    Y = np.column_stack([np.sin(X[:, 0]), X[:, 1] * X[:, 2]]).astype(dtype)
+    net = Network((20, 20, 2), (get_activation("qrelu"), get_activation("qlinear")))
+    inits = [init_params(net, np.random.RandomState(i), dtype) for i in range(P)]
+    rates, alphas = list(np.geomspace(1e-4, 0.05, P)), [0.0] * P
+    config = TrainConfig(
+        solver="gd", learning_rate_init=0.01, max_iter=epochs, tol=0.0,
+        n_iter_no_change=10**9,
+    )  # fmt: skip
+    short = TrainConfig(solver="gd", learning_rate_init=0.01, max_iter=3)
+    train_population(net, inits, X, Y, None, rates, alphas, short)  # compile
+    start = time.perf_counter()
+    train_population(net, inits, X, Y, None, rates, alphas, config, n_threads=n_threads)
+    return (time.perf_counter() - start) / (P * epochs)
+
+
+def measure(label):
+    for dtype in (np.float32, np.float64):
+        rp = row_pass_time(dtype)
+        one, two = population_time(dtype, 1), population_time(dtype, 2)
+        print(
+            f"{label:<8} {np.dtype(dtype).name}: row pass {rp * 1e6:6.1f} us/member; "
+            f"population {one * 1e6:6.1f} us/member-epoch on 1 thread, "
+            f"{two * 1e6:6.1f} on 2"
+        )
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--compare-wide", action="store_true")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--label", default="default", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if not args.compare_wide:
+        measure(args.label)
+        return 0
+    wide = dict(os.environ, NUMBA_CPU_FEATURES=wide_vector_cpu_features())
+    default = {k: v for k, v in os.environ.items() if k != "NUMBA_CPU_FEATURES"}
+    for _ in range(args.repeats):
+        for label, env in (("default", default), ("512-bit", wide)):
+            cmd = [sys.executable, __file__, "--label", label]
+            subprocess.run(cmd, env=env, check=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
