@@ -35,9 +35,10 @@ class _PrefitThreads(ThreadingBackend):
     """joblib's threading backend, sequential while every fit was prefit.
 
     A clone whose fit the population trained ahead restores it in about a
-    millisecond; joblib polls its thread pool every 10 ms, which cost a
-    300-epoch swarm step of 50 candidates about 0.17 s. Such a step runs in
-    the calling thread; a step with fits left to train keeps the threads.
+    millisecond, while joblib polls its thread pool every 10 ms: a step of
+    50 such candidates took 0.05 to 0.07 s longer on threads than in the
+    calling thread. Such a step runs in the calling thread; a step with fits
+    left to train keeps the threads.
     """
 
     all_prefit = False
