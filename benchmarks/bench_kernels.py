@@ -1,28 +1,31 @@
 """The fused kernels alone: the QANN's row pass and a population's training.
 
 Prints, for float32 and float64, the time per member of
-``_fused.row_pass`` (the 20-20-2 QANN, 16 members, 1000 samples) and the wall
+``_fused.row_pass`` (the 20-20-2 QANN, 16 members, 1000 samples; with
+pre-activations of scale 1, and of scale 30 in float32 and 400 in float64,
+where ``exp(-|z|)`` makes subnormal products) and the wall
 time per member-epoch of ``train_population`` (50 members, 300 epochs,
-``tol=0``) on one and on two threads. ``--compare-wide`` runs it
-``--repeats`` times in child processes, alternately with numba's default
-vector width and with 512-bit vectors
-(:func:`sklearn_qann.networks.wide_vector_cpu_features`), so that the two
-are compared on the same state of the machine.
+``tol=0``) on one and on two threads, for the kernels' vector width
+(``SKLEARN_QANN_VECTOR_BITS``, default 512). ``--compare-widths`` runs it
+``--repeats`` times in child processes, alternately 256 and 512 bits wide
+(LLVM's default on AVX-512 CPUs and the package's), each with its own numba
+cache, so that the two are compared on the same state of the machine.
 
 Run::
 
-    python benchmarks/bench_kernels.py [--compare-wide [--repeats 3]]
+    python benchmarks/bench_kernels.py [--compare-widths [--repeats 3]]
 """
 
 import argparse
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 
-from sklearn_qann.networks import _fused, wide_vector_cpu_features
+from sklearn_qann.networks import _fused, _vector_width
 from sklearn_qann.networks._activations import get_activation
 from sklearn_qann.networks._network import Network, init_params
 from sklearn_qann.networks._population import train_population
@@ -40,7 +43,7 @@ def best_time(func, reps=100, rounds=5):
     return best
 
 
-def row_pass_time(dtype, P=16, H=20, K=2, n=1000):
+def row_pass_time(dtype, P=16, H=20, K=2, n=1000, scale=1.0):
     rng = np.random.default_rng(0)
     scratch = _fused.Scratch(H, K, dtype)
     W2 = (rng.normal(size=(P, H, K)) / 4).astype(dtype)
@@ -48,7 +51,7 @@ def row_pass_time(dtype, P=16, H=20, K=2, n=1000):
         rng.normal(size=(P, H)).astype(dtype),
         rng.normal(size=(P, K)).astype(dtype),
     )
-    Z0 = rng.normal(size=(P * H, n)).astype(dtype)
+    Z0 = (scale * rng.normal(size=(P * H, n))).astype(dtype)
     Zt, Yt, w = Z0.copy(), rng.normal(size=(K, n)).astype(dtype), np.ones(n, dtype)
     grads = [np.zeros(s, dtype) for s in ((P, H, K), (P, H), (P, K), (P, K))]
     codes = (_fused.CODES["qrelu"], _fused.CODES["qlinear"])
@@ -84,9 +87,12 @@ def population_time(dtype, n_threads, P=50, epochs=300):
 def measure(label):
     for dtype in (np.float32, np.float64):
         rp = row_pass_time(dtype)
+        # pre-activations this large make exp(-|z|)'s products subnormal
+        large = row_pass_time(dtype, scale=30.0 if dtype == np.float32 else 400.0)
         one, two = population_time(dtype, 1), population_time(dtype, 2)
         print(
-            f"{label:<8} {np.dtype(dtype).name}: row pass {rp * 1e6:6.1f} us/member; "
+            f"{label:<8} {np.dtype(dtype).name}: row pass {rp * 1e6:6.1f} us/member "
+            f"({large * 1e6:6.1f} with large pre-activations); "
             f"population {one * 1e6:6.1f} us/member-epoch on 1 thread, "
             f"{two * 1e6:6.1f} on 2"
         )
@@ -94,19 +100,22 @@ def measure(label):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--compare-wide", action="store_true")
+    parser.add_argument("--compare-widths", action="store_true")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--label", default="default", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if not args.compare_wide:
-        measure(args.label)
+    if not args.compare_widths:
+        measure(f"{_vector_width.VECTOR_BITS}-bit")
         return 0
-    wide = dict(os.environ, NUMBA_CPU_FEATURES=wide_vector_cpu_features())
-    default = {k: v for k, v in os.environ.items() if k != "NUMBA_CPU_FEATURES"}
-    for _ in range(args.repeats):
-        for label, env in (("default", default), ("512-bit", wide)):
-            cmd = [sys.executable, __file__, "--label", label]
-            subprocess.run(cmd, env=env, check=True)
+    with tempfile.TemporaryDirectory() as caches:
+        for _ in range(args.repeats):
+            for bits in ("256", "512"):
+                env = dict(
+                    os.environ,
+                    SKLEARN_QANN_VECTOR_BITS=bits,
+                    # numba's cache does not key on the width
+                    NUMBA_CACHE_DIR=os.path.join(caches, bits),
+                )
+                subprocess.run([sys.executable, __file__], env=env, check=True)
     return 0
 
 

@@ -21,19 +21,14 @@
 Run::
 
     python benchmarks/bench_population.py [--repeats 3] [--full [--full-dtype float32]]
-        [--wide-vectors]
 
-``--wide-vectors`` runs the benchmark again in a child process whose numba
-compiles 512-bit vector loops (``NUMBA_CPU_FEATURES`` set to
-:func:`sklearn_qann.networks.wide_vector_cpu_features`); MLPRegressor, which
-does not use numba, is its baseline there too.
+The kernels' vector width is printed first (``SKLEARN_QANN_VECTOR_BITS``,
+default 512 bits; ``benchmarks/bench_kernels.py --compare-widths`` compares
+256 and 512).
 """
 
 import argparse
-import os
 import resource
-import subprocess
-import sys
 import time
 import warnings
 
@@ -44,7 +39,7 @@ from sklearn.neural_network import MLPRegressor
 from sklearn.preprocessing import StandardScaler
 
 from sklearn_qann import CANNRegressor, PSOSearchCV, QANNRegressor
-from sklearn_qann.networks import wide_vector_cpu_features
+from sklearn_qann.networks import _vector_width
 from sklearn_qann.search import Real
 
 
@@ -105,17 +100,8 @@ def main(argv=None):
     parser.add_argument(
         "--full-dtype", choices=["float32", "float64"], default="float32"
     )
-    parser.add_argument("--wide-vectors", action="store_true")
     args = parser.parse_args(argv)
-    wide = wide_vector_cpu_features()
-    if args.wide_vectors and os.environ.get("NUMBA_CPU_FEATURES") != wide:
-        # numba reads its CPU features when it is imported: a new process.
-        argv = sys.argv[1:] if argv is None else list(argv)
-        env = dict(os.environ, NUMBA_CPU_FEATURES=wide)
-        return subprocess.run([sys.executable, __file__, *argv], env=env).returncode
-    wide_here = os.environ.get("NUMBA_CPU_FEATURES") == wide and "-prefer-256" in wide
-    vectors = "512-bit" if wide_here else "default"
-    print(f"numba vector width: {vectors} (NUMBA_CPU_FEATURES)")
+    print(f"fused kernels' vector width: {_vector_width.VECTOR_BITS} bits")
     warnings.simplefilter("ignore", ConvergenceWarning)
     X, Y = make_data()
     X1, Y1 = X[:1000], Y[:1000]

@@ -13,7 +13,6 @@ from .networks import (
     CANNRegressor,
     QANNRegressor,
     activations,
-    wide_vector_cpu_features,
 )
 from .robot import (
     CarLikeRobotSimulator,
@@ -63,6 +62,5 @@ __all__ = [
     "search",
     "simulate",
     "study",
-    "wide_vector_cpu_features",
     "__version__",
 ]

@@ -22,7 +22,11 @@ the qubit angle by Taylor polynomials. Their degrees follow the dtype (13,
 15 and 16 in float64; 7, 9 and 10 in float32), so that in float64 they are
 within a few ulp of NumPy's and the results equal the plain kernels' to
 rounding, and in float32 within a few float32 ulp. Every kernel is compiled
-for float64 and float32 on first use and cached on disk.
+for float64 and float32 on first use and cached on disk, 512 bits wide on
+CPUs with AVX-512 (:mod:`._vector_width`). Inside the two passes subnormal
+numbers are flushed to zero (:mod:`._denormals`): large pre-activations
+make ``exp(-|z|)``'s products subnormal, and the CPU's assists for them
+once made the float32 pass 19 times slower.
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ from numba import njit, types
 from numba.extending import overload
 
 from . import _network
+from ._denormals import flush_subnormals, restore_subnormals
+from ._vector_width import prefer_vector_width
 
 #: Activation name -> the integer code the compiled kernels branch on.
 CODES = {
@@ -315,6 +321,7 @@ _REDUCE = dict(_OPTIONS, fastmath={"nsz", "contract", "reassoc"})
 
 @njit(**_REDUCE)
 def _sum(a, m):
+    prefer_vector_width()
     acc = a[0] - a[0]
     for i in range(m):
         acc += a[i]
@@ -323,6 +330,7 @@ def _sum(a, m):
 
 @njit(**_REDUCE)
 def _dot(a, b, m):
+    prefer_vector_width()
     acc = a[0] - a[0]
     for i in range(m):
         acc += a[i] * b[i]
@@ -336,6 +344,7 @@ def _backward_two(delta, d, a, do0, do1, w0, w1, m):
     Writes ``delta = (w0 do0 + w1 do1) d`` and returns its sum and the two
     output weights' gradients ``sum a do0`` and ``sum a do1``.
     """
+    prefer_vector_width()
     zero = w0 - w0
     g_b, g_0, g_1 = zero, zero, zero
     for i in range(m):
@@ -350,6 +359,7 @@ def _backward_two(delta, d, a, do0, do1, w0, w1, m):
 @njit(**_REDUCE)
 def _backward_one(delta, d, a, do0, w0, m):
     """As :func:`_backward_two`, for a single output."""
+    prefer_vector_width()
     zero = w0 - w0
     g_b, g_0 = zero, zero
     for i in range(m):
@@ -437,6 +447,8 @@ def row_pass(
     ``scale`` is ``1 / (sum(w) * K)``. Every loop runs over the samples of a
     block, contiguous in memory; the weights are scalars.
     """
+    prefer_vector_width()
+    mxcsr = flush_subnormals()
     n_samples = Zt.shape[1]
     P, H, K = W2.shape
     step = A.shape[1]
@@ -486,6 +498,7 @@ def row_pass(
                 a = A[h]
                 for k in range(K):
                     gW2[p, h, k] += _dot(a, Do[k], m)
+    restore_subnormals(mxcsr)
 
 
 @njit(**_OPTIONS)
@@ -509,6 +522,8 @@ def predict_pass(
     bits,
 ):
     """Forward only: ``out`` (P, K, n_samples) from ``Zt`` as in :func:`row_pass`."""
+    prefer_vector_width()
+    mxcsr = flush_subnormals()
     n_samples = Zt.shape[1]
     P, H, K = W2.shape
     step = A.shape[1]
@@ -523,6 +538,7 @@ def predict_pass(
                 ao, o = Ao[k], out[p, k, s0 : s0 + m]
                 for i in range(m):
                     o[i] = ao[i]
+    restore_subnormals(mxcsr)
 
 
 # --------------------------------------------------------------------------- #

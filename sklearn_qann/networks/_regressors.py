@@ -321,7 +321,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         self._store(coefs, intercepts, history, early_stopping)
         self.n_iter_ = history.n_iter - iter_before  # this call's, as MLPRegressor
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-            Y_fit = predict(network, coefs, intercepts, X)
+            Y_fit = self._predict_with(kernel, network, coefs, intercepts, X)
         collapse = diagnose_collapse(Y, Y_fit, sample_weight)
         self.collapsed_outputs_ = collapse.outputs
         self.collapsed_ = bool(collapse.outputs.any())
@@ -498,6 +498,14 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
             return None
         return _fused.SingleNetworkKernel(network, dtype)
 
+    @staticmethod
+    def _predict_with(kernel, network, coefs, intercepts, X):
+        # The fused forward pass costs a few percent of the plain one, which
+        # matters where a search scores thousands of small fits.
+        if kernel is None:
+            return predict(network, coefs, intercepts, X)
+        return kernel.predict(coefs, intercepts, X)
+
     def _validation_split(self, X, Y, sample_weight, rng):
         n_val = int(np.ceil(self.validation_fraction * X.shape[0]))
         if n_val < 2 or X.shape[0] - n_val < 1:
@@ -619,8 +627,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         X = X.astype(self._compute_dtype(X), copy=False)
         coefs = [c.astype(X.dtype, copy=False) for c in self.coefs_]
         intercepts = [b.astype(X.dtype, copy=False) for b in self.intercepts_]
+        kernel = self._kernel(self._network, X.dtype)
         with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-            Y = predict(self._network, coefs, intercepts, X)
+            Y = self._predict_with(kernel, self._network, coefs, intercepts, X)
         bad = ~np.isfinite(Y).all(axis=1)
         if bad.any():
             rows = np.flatnonzero(bad)

@@ -1,4 +1,4 @@
-"""wide_vector_cpu_features and the kernels compiled 512 bits wide."""
+"""The fused kernels' preferred vector width (SKLEARN_QANN_VECTOR_BITS)."""
 
 import os
 import subprocess
@@ -6,40 +6,54 @@ import sys
 import textwrap
 import warnings
 
+import llvmlite.binding as llvm
 import numpy as np
 import pytest
+from numba import njit
 
 from sklearn_qann import QANNRegressor
-from sklearn_qann.networks import _vector_width, wide_vector_cpu_features
+from sklearn_qann.networks import _vector_width
+from sklearn_qann.networks._vector_width import prefer_vector_width, vector_bits
 
 
-def test_avx512_features_turn_off_the_256_bit_preference():
-    assert (
-        wide_vector_cpu_features("+avx2,+avx512f,+prefer-256-bit,+fma")
-        == "+avx2,+avx512f,+fma,-prefer-256-bit"
-    )
-    # the flag is added when LLVM's list does not name it
-    assert wide_vector_cpu_features("+avx512f") == "+avx512f,-prefer-256-bit"
+def test_the_default_width_is_512_bits():
+    assert vector_bits({}) == 512
+    assert _vector_width.VECTOR_BITS == vector_bits()
 
 
-@pytest.mark.parametrize("features", ["+avx2,+fma", "+avx2,-avx512f", "+neon"])
-def test_features_without_avx512_are_unchanged(features):
-    assert wide_vector_cpu_features(features) == features
+@pytest.mark.parametrize("value", ["128", "256", " 512 "])
+def test_the_width_is_read_from_the_environment(value):
+    assert vector_bits({"SKLEARN_QANN_VECTOR_BITS": value}) == int(value)
 
 
-def test_default_reads_this_cpu(monkeypatch):
-    monkeypatch.setattr(_vector_width, "_host_features", lambda: "+sse2,+avx512f")
-    assert wide_vector_cpu_features() == "+sse2,+avx512f,-prefer-256-bit"
+@pytest.mark.parametrize("bad", ["1024", "wide", ""])
+def test_a_bad_width_is_named(bad):
+    with pytest.raises(ValueError, match=r"SKLEARN_QANN_VECTOR_BITS must be one of"):
+        vector_bits({"SKLEARN_QANN_VECTOR_BITS": bad})
 
 
-@pytest.mark.parametrize("bad", ["", 3])
-def test_bad_features_are_named(bad):
-    with pytest.raises(ValueError, match=r"host_features must be .* got"):
-        wide_vector_cpu_features(bad)
+@njit(cache=False, fastmath={"contract"})
+def _scaled_sum(a, b, out):
+    prefer_vector_width()
+    for i in range(a.shape[0]):
+        out[i] = a[i] * b[i] + a[i]
 
 
-def test_wide_kernels_give_the_default_fit(tmp_path):
-    """A fit in a process whose numba compiles 512-bit loops equals this one's."""
+def test_the_attribute_reaches_the_compiled_function():
+    a = np.linspace(0.0, 1.0, 64)
+    out = np.empty_like(a)
+    _scaled_sum(a, a, out)
+    np.testing.assert_allclose(out, a * a + a)
+    (ir,) = _scaled_sum.inspect_llvm().values()
+    assert f'"prefer-vector-width"="{_vector_width.VECTOR_BITS}"' in ir
+    (asm,) = _scaled_sum.inspect_asm().values()
+    host = llvm.get_host_cpu_features().flatten().split(",")
+    if _vector_width.VECTOR_BITS == 512 and "+avx512f" in host:
+        assert "zmm" in asm  # 512-bit registers: LLVM's own default is 256
+
+
+def test_a_256_bit_process_gives_the_same_fits(tmp_path):
+    """Fits compiled 256 bits wide (their own numba cache) equal this process's."""
     rng = np.random.default_rng(0)
     X = rng.normal(size=(200, 5))
     Y = np.column_stack([np.sin(X[:, 0]), X[:, 1] * X[:, 2]])
@@ -51,6 +65,8 @@ def test_wide_kernels_give_the_default_fit(tmp_path):
         import warnings
         import numpy as np
         from sklearn_qann import QANNRegressor
+        from sklearn_qann.networks import _vector_width
+        assert _vector_width.VECTOR_BITS == 256
         warnings.simplefilter("ignore")
         X, Y = np.load({str(tmp_path / "X.npy")!r}), np.load({str(tmp_path / "Y.npy")!r})
         for dtype in (None, "float32"):
@@ -58,12 +74,16 @@ def test_wide_kernels_give_the_default_fit(tmp_path):
             np.save({str(tmp_path)!r} + f"/pred_{{dtype}}.npy", net.predict(X))
         """
     )
-    env = dict(os.environ, NUMBA_CPU_FEATURES=wide_vector_cpu_features())
+    env = dict(
+        os.environ,
+        SKLEARN_QANN_VECTOR_BITS="256",
+        NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"),
+    )
     subprocess.run([sys.executable, "-c", script], env=env, check=True)
     for dtype, rtol in ((None, 1e-9), ("float32", 1e-4)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             here = QANNRegressor(dtype=dtype, **params).fit(X, Y).predict(X)
-        wide = np.load(tmp_path / f"pred_{dtype}.npy")
+        narrow = np.load(tmp_path / f"pred_{dtype}.npy")
         scale = np.abs(here).max()
-        np.testing.assert_allclose(wide, here, rtol=0, atol=rtol * scale)
+        np.testing.assert_allclose(narrow, here, rtol=0, atol=rtol * scale)
