@@ -8,12 +8,7 @@ Mobile Car-Like Robots", *Mathematics* 13, 2856.
 import sys as _sys
 
 from . import networks, robot, search, study
-from .networks import (
-    PAPER_LEARNING_RATES,
-    CANNRegressor,
-    QANNRegressor,
-    activations,
-)
+from .networks import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor, activations
 from .robot import (
     CarLikeRobotSimulator,
     identify_least_squares,
