@@ -18,9 +18,21 @@
 4. Memory: peak resident memory of the process after the searches (target:
    at most 2 GB).
 
+``--standardised`` adds the study's other searches, those of its
+standardised protocol: one real swarm step of 50 L-BFGS candidates (the
+penalty ``alpha``, log-uniform over [1e-7, 0.1]; at most 5000 iterations,
+the relative stopping rule at its default ``tol``) on 1000 simulated robots,
+standardised, with the study's 80 / 20 hold-out split, for QANN and CANN,
+trained as a population and one candidate at a time (float64, the study's
+dtype), with the 100-step search each implies and how far the two paths'
+scores lie apart, beside how far apart the one-at-a-time fits of the first
+10 candidates land when only their rounding changes (the same fits with the
+NumPy kernels, ``engine="numpy"``).
+
 Run::
 
     python benchmarks/bench_population.py [--repeats 3] [--full [--full-dtype float32]]
+        [--standardised]
 
 The kernels' vector width is printed first (``SKLEARN_QANN_VECTOR_BITS``,
 default 512 bits; ``benchmarks/bench_kernels.py --compare-widths`` compares
@@ -33,6 +45,7 @@ import time
 import warnings
 
 import numpy as np
+from joblib import Parallel, delayed
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.model_selection import ShuffleSplit
 from sklearn.neural_network import MLPRegressor
@@ -40,6 +53,7 @@ from sklearn.preprocessing import StandardScaler
 
 from sklearn_qann import CANNRegressor, PSOSearchCV, QANNRegressor
 from sklearn_qann.networks import _vector_width
+from sklearn_qann.robot import make_robot_dataset
 from sklearn_qann.search import Real
 
 
@@ -91,6 +105,102 @@ def timed_search(population, X, Y, epochs, iterations, dtype=None):
     return time.perf_counter() - start, fitted
 
 
+def robot_data(n_samples=1000, seed=1):
+    X, y = make_robot_dataset(n_samples=n_samples, random_state=seed, return_X_y=True)
+    return StandardScaler().fit_transform(X), StandardScaler().fit_transform(y)
+
+
+def standardised_step(Net, population, X, Y, max_iter=5000):
+    search = PSOSearchCV(
+        Net(solver="lbfgs", max_iter=max_iter, random_state=0),
+        {"alpha": Real(1e-7, 1e-1, prior="log-uniform")},
+        n_particles=50,
+        n_iterations=1,
+        cv=ShuffleSplit(1, test_size=0.2, random_state=0),
+        n_jobs=-1,
+        random_state=0,
+        refit=False,
+        population=population,
+    )
+    start = time.perf_counter()
+    search.fit(X, Y)
+    return time.perf_counter() - start, search
+
+
+def _unexplained_gap(scores, reference):
+    # The scores are R^2 near 1: compare the unexplained parts, 1 - R^2.
+    return np.abs(scores - reference) / np.maximum(1 - reference, 1e-300)
+
+
+def plain_engine_scores(Net, X, Y, candidates):
+    """The one-at-a-time fits again with the NumPy kernels: another rounding."""
+    ((train, test),) = ShuffleSplit(1, test_size=0.2, random_state=0).split(X)
+
+    def score(params):
+        net = Net(solver="lbfgs", max_iter=5000, random_state=0, engine="numpy")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            return (
+                net.set_params(**params).fit(X[train], Y[train]).score(X[test], Y[test])
+            )
+
+    return np.array(Parallel(n_jobs=-1)(delayed(score)(p) for p in candidates))
+
+
+def per_member_iteration(solver, X, Y, n_members=25, n_iter=600):
+    """Seconds per member and iteration of a population on one thread."""
+    net = QANNRegressor(solver=solver, max_iter=n_iter, tol=0.0, random_state=0)
+    candidates = [{"alpha": a} for a in np.logspace(-7, -3, n_members)]
+    start = time.perf_counter()
+    fits = net.fit_population(X, Y, candidates)
+    return (time.perf_counter() - start) / sum(f.n_iter_ for f in fits)
+
+
+def report_standardised(n_rounding=10):
+    X, Y = robot_data()
+    per_member_iteration("lbfgs", X[:100], Y[:100], 2, 5)  # compile
+    costs = {}
+    for _ in range(2):  # interleaved, best of 2
+        for solver in ("gd", "lbfgs"):
+            t = per_member_iteration(solver, X[:800], Y[:800])
+            costs[solver] = min(costs.get(solver, np.inf), t)
+    print(
+        "3b. A QANN population of 25 on one thread, 800 robots, float64: "
+        f"gd {costs['gd'] * 1e6:.0f} us per member-epoch, L-BFGS "
+        f"{costs['lbfgs'] * 1e6:.0f} us per member-iteration "
+        f"({costs['lbfgs'] / costs['gd']:.2f}x)"
+    )
+    print(
+        "    Standardised search step, 50 L-BFGS candidates x at most 5000 "
+        "iterations, 800 / 200 robots, n_jobs=-1 (float64):"
+    )
+    for Net in (QANNRegressor, CANNRegressor):
+        standardised_step(Net, True, X[:200], Y[:200], max_iter=5)  # compile
+        t_pop, pop = standardised_step(Net, True, X, Y)
+        t_one, one = standardised_step(Net, False, X, Y)
+        a = np.asarray(pop.cv_results_["mean_test_score"])
+        b = np.asarray(one.cv_results_["mean_test_score"])
+        first = one.cv_results_["params"][:n_rounding]
+        c = plain_engine_scores(Net, X, Y, first)
+        gap, rounding = _unexplained_gap(a, b), _unexplained_gap(c, b[:n_rounding])
+        print(
+            f"   {Net.__name__:<14} population {t_pop:6.1f} s, one at a time "
+            f"{t_one:6.1f} s ({t_one / t_pop:.2f}x); 100 steps: "
+            f"{100 * t_pop / 60:.0f} against {100 * t_one / 60:.0f} min"
+        )
+        print(
+            f"   {'':<14} 1 - R^2, population against one at a time: "
+            f"{np.median(gap):.1%} apart (median; max {gap.max():.1%}); "
+            f"best alpha {pop.best_params_['alpha']:.2e} against "
+            f"{one.best_params_['alpha']:.2e}"
+        )
+        print(
+            f"   {'':<14} 1 - R^2, NumPy kernels against fused, one at a time "
+            f"(the first {n_rounding} candidates): {np.median(rounding):.1%} "
+            f"apart (median; max {rounding.max():.1%})"
+        )
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -100,6 +210,7 @@ def main(argv=None):
     parser.add_argument(
         "--full-dtype", choices=["float32", "float64"], default="float32"
     )
+    parser.add_argument("--standardised", action="store_true")
     args = parser.parse_args(argv)
     print(f"fused kernels' vector width: {_vector_width.VECTOR_BITS} bits")
     warnings.simplefilter("ignore", ConvergenceWarning)
@@ -162,6 +273,8 @@ def main(argv=None):
     if args.full:
         t_full, _ = timed_search(True, X, Y, 5000, 100, args.full_dtype)
         print(f"   full run ({args.full_dtype or 'float64'}): {t_full / 60:.1f} min")
+    if args.standardised:
+        report_standardised()
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"4. Peak resident memory: {peak:.0f} MB")
 

@@ -7,7 +7,9 @@ are one wide product and their row passes one compiled loop over the members
 :func:`._solvers.run_first_order` with ``solver="gd"``: the same divergence
 test and roll-back, the same stopping rule on the loss, the same recorded
 curves. A member that diverges, converges or reaches ``max_iter`` leaves the
-population at once, so it stops costing work.
+population at once, so it stops costing work. ``solver="lbfgs"``
+populations train through :mod:`._population_lbfgs`, on the same chunks and
+threads.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from . import _fused
+from ._population_lbfgs import train_chunk_lbfgs
 from ._solvers import DIVERGENCE_FACTOR, TrainHistory
 
 #: Members trained together by one thread. Wider chunks make wider products
@@ -149,7 +152,7 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
 def train_population(
     network, inits, X, Y, sample_weight, learning_rates, alphas, config, *, n_threads=1
 ):
-    """Train ``len(inits)`` networks by full-batch gradient descent at once.
+    """Train ``len(inits)`` networks at once, by full-batch gradient descent or L-BFGS.
 
     Parameters
     ----------
@@ -160,9 +163,11 @@ def train_population(
     X, Y : ndarrays
     sample_weight : ndarray or None
     learning_rates, alphas : sequences of float
-        Each member's step size and L2 penalty.
+        Each member's step size (unused by L-BFGS) and L2 penalty.
     config : TrainConfig
-        ``max_iter``, ``tol`` and ``n_iter_no_change`` are shared.
+        ``solver`` (``"gd"`` or ``"lbfgs"``, see
+        :mod:`._population_lbfgs`), ``max_iter``, ``tol``,
+        ``n_iter_no_change`` and ``max_fun`` are shared.
     n_threads : int, default=1
         Chunks of :data:`CHUNK` members train in this many threads (the
         compiled loops release the GIL; BLAS is held to one thread each).
@@ -180,6 +185,16 @@ def train_population(
     chunks = [range(bounds[i], bounds[i + 1]) for i in range(n_chunks)]
 
     def run(chunk):
+        if config.solver == "lbfgs":
+            return train_chunk_lbfgs(
+                network,
+                [inits[i] for i in chunk],
+                X,
+                Y,
+                w,
+                [alphas[i] for i in chunk],
+                config,
+            )
         return _train_chunk(
             network,
             [inits[i] for i in chunk],

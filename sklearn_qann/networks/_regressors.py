@@ -338,10 +338,14 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         Equivalent to ``[clone(self).set_params(**p).fit(X, y) for p in
         candidate_params]``, but the clones that share everything except
         ``learning_rate_init`` and ``alpha`` train as one population when
-        they use ``solver='gd'`` without early stopping, verbose output or a
-        ``RandomState`` instance, on a network the fused kernels handle (see
-        ``engine``). Their fitted attributes equal the one-at-a-time fits' to
-        rounding.
+        they use ``solver='gd'`` (without early stopping) or
+        ``solver='lbfgs'``, without verbose output or a ``RandomState``
+        instance, on a network the fused kernels handle (see ``engine``).
+        With ``'gd'`` their fitted attributes equal the one-at-a-time fits'
+        to rounding. With ``'lbfgs'`` each member runs L-BFGS-B's own steps,
+        so its iterates equal SciPy's to rounding at first; over hundreds of
+        iterations the rounding grows, as between any two L-BFGS runs that
+        differ in it (the tolerances are in ``docs/performance.md``).
 
         Parameters
         ----------
@@ -406,13 +410,16 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
     def supports_population(self):
         """Whether :meth:`fit_population` trains this configuration as a population.
 
-        True for ``solver='gd'`` without early stopping or verbose output,
-        ``engine`` other than 'numpy' and an integer or None
-        ``random_state`` (the architecture is checked at fit time).
+        True for ``solver='gd'`` without early stopping and for
+        ``solver='lbfgs'``, without verbose output, with ``engine`` other than
+        'numpy' and an integer or None ``random_state`` (the architecture is
+        checked at fit time).
         """
         return (
-            self.solver == "gd"
-            and not self.early_stopping
+            (
+                self.solver == "lbfgs"
+                or (self.solver == "gd" and not self.early_stopping)
+            )
             and not self.verbose
             and self.engine != "numpy"
             and (self.random_state is None or isinstance(self.random_state, Integral))

@@ -394,6 +394,17 @@ def _relative_progress_stalled(loss_curve, config):
     return before - now <= config.tol * abs(before)
 
 
+def lbfgsb_options(config):
+    """The options :func:`run_lbfgs` gives SciPy's L-BFGS-B."""
+    return {
+        "maxiter": config.max_iter,
+        "maxfun": config.max_fun,
+        "gtol": LBFGS_GTOL,
+        "ftol": LBFGS_FTOL,
+        "maxcor": LBFGS_MEMORY,
+    }
+
+
 def run_lbfgs(
     network, params, X, Y, sample_weight, config, history, loss_fn=loss_and_gradients
 ):
@@ -459,13 +470,7 @@ def run_lbfgs(
         jac=True,
         method="L-BFGS-B",
         callback=callback,
-        options={
-            "maxiter": config.max_iter,
-            "maxfun": config.max_fun,
-            "gtol": LBFGS_GTOL,
-            "ftol": LBFGS_FTOL,
-            "maxcor": LBFGS_MEMORY,
-        },
+        options=lbfgsb_options(config),
     )
     theta = result.x if np.isfinite(result.x).all() else cache["best"][1]
     new_coefs, new_intercepts = unpack(theta, network, dtype)

@@ -183,12 +183,13 @@ class PSOSearchCV(BaseSearchCV):
         Train each swarm step's candidates together when the estimator can:
         an estimator with a ``prefit_population(candidate_params, datasets,
         n_jobs=...)`` context manager (the package's networks, with
-        ``solver='gd'``) trains all candidates of a step on each training
-        fold at once, ``n_jobs`` threads wide, and ``evaluate_candidates``
-        then scores those fits on threads. ``cv_results_`` has the same
-        columns and, to rounding, the same scores as with
-        ``population=False``, which fits one candidate at a time as
-        GridSearchCV does. Steps with fit parameters (e.g.
+        ``solver='gd'`` or ``'lbfgs'``) trains all candidates of a step on
+        each training fold at once, ``n_jobs`` threads wide, and
+        ``evaluate_candidates`` then scores those fits on threads.
+        ``cv_results_`` has the same columns and, to rounding, the same
+        scores as with ``population=False``, which fits one candidate at a
+        time as GridSearchCV does (with ``'lbfgs'`` the rounding of long
+        runs grows apart, as between any two L-BFGS runs). Steps with fit parameters (e.g.
         ``sample_weight``) always fit one at a time.
 
     Attributes

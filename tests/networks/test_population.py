@@ -65,8 +65,9 @@ def test_float32_members_equal_their_float32_single_fits():
 def test_ineligible_configurations_fit_one_at_a_time():
     X, Y = _data()
     for net in (
-        QANNRegressor(solver="lbfgs", max_iter=20),
+        QANNRegressor(solver="adam", max_iter=20),
         QANNRegressor(early_stopping=True, max_iter=20),
+        QANNRegressor(solver="lbfgs", verbose=True, max_iter=20),
         QANNRegressor(engine="numpy", max_iter=20),
         QANNRegressor(random_state=np.random.RandomState(0), max_iter=20),
     ):
@@ -74,6 +75,8 @@ def test_ineligible_configurations_fit_one_at_a_time():
         with net.prefit_population([{"alpha": 0.1}], [(X, Y)]) as n_prefit:
             assert n_prefit == 0
     assert QANNRegressor().supports_population()
+    # L-BFGS ignores early_stopping, so its populations do too.
+    assert QANNRegressor(solver="lbfgs", early_stopping=True).supports_population()
     # Two hidden layers: supported config, but not by the fused kernels.
     deep = QANNRegressor(hidden_layer_sizes=(3, 3), max_iter=5)
     with deep.prefit_population([{"alpha": 0.1}], [(X, Y)]) as n_prefit:

@@ -11,7 +11,7 @@ from sklearn.linear_model import Ridge
 from sklearn.model_selection import KFold
 
 from sklearn_qann import PSOSearchCV, QANNRegressor
-from sklearn_qann.networks import _population_cache
+from sklearn_qann.networks import _population, _population_cache
 from sklearn_qann.search import Real
 
 
@@ -38,6 +38,20 @@ def _search(population, **kw):
     )
 
 
+def _assert_same_results(pop, one, rtol):
+    """The same columns; scores to ``rtol``, the other columns equal."""
+    a, b = pd.DataFrame(pop.cv_results_), pd.DataFrame(one.cv_results_)
+    assert list(a.columns) == list(b.columns)
+    for col in a.columns:
+        if "time" in col:
+            continue
+        if col.endswith("score") or col.startswith("split"):
+            np.testing.assert_allclose(a[col], b[col], rtol=rtol, err_msg=col)
+        else:
+            assert a[col].tolist() == b[col].tolist(), col
+    return a
+
+
 @pytest.mark.parametrize("n_jobs", [None, 2])
 def test_population_search_equals_one_at_a_time(n_jobs):
     X, Y = _data()
@@ -45,15 +59,7 @@ def test_population_search_equals_one_at_a_time(n_jobs):
         warnings.simplefilter("ignore", ConvergenceWarning)
         pop = _search(True, n_jobs=n_jobs).fit(X, Y)
         one = _search(False, n_jobs=n_jobs).fit(X, Y)
-    a, b = pd.DataFrame(pop.cv_results_), pd.DataFrame(one.cv_results_)
-    assert list(a.columns) == list(b.columns)
-    for col in a.columns:
-        if "time" in col:
-            continue
-        if col.endswith("score") or col.startswith("split"):
-            np.testing.assert_allclose(a[col], b[col], rtol=1e-9, err_msg=col)
-        else:
-            assert a[col].tolist() == b[col].tolist(), col
+    a = _assert_same_results(pop, one, rtol=1e-9)
     # the large learning rates diverge: flagged alike in both paths
     assert a["diverged"].any()
     assert pop.best_params_ == one.best_params_
@@ -80,7 +86,7 @@ def test_population_is_used_and_skipped_where_it_must(monkeypatch):
         _search(False).fit(X, Y)
         _search(True).fit(X, Y, sample_weight=np.ones(len(X)))
         PSOSearchCV(
-            QANNRegressor(solver="lbfgs", max_iter=5),
+            QANNRegressor(solver="adam", max_iter=5),
             {"alpha": Real(1e-4, 1.0)},
             n_particles=2,
             n_iterations=1,
@@ -91,6 +97,41 @@ def test_population_is_used_and_skipped_where_it_must(monkeypatch):
     PSOSearchCV(Ridge(), {"alpha": Real(1e-3, 1.0)}, n_particles=2, n_iterations=1).fit(
         X, Y
     )
+
+
+def test_lbfgs_population_search_equals_one_at_a_time(monkeypatch):
+    X, Y = _data()
+    chunks = []
+    real = _population.train_chunk_lbfgs
+
+    def spy(network, inits, *args):
+        chunks.append(len(inits))
+        return real(network, inits, *args)
+
+    monkeypatch.setattr(_population, "train_chunk_lbfgs", spy)
+
+    def search(population):
+        return PSOSearchCV(
+            QANNRegressor(solver="lbfgs", max_iter=30, random_state=0),
+            {"alpha": Real(1e-7, 10.0, prior="log-uniform")},
+            n_particles=5,
+            n_iterations=2,
+            cv=KFold(2, shuffle=True, random_state=0),
+            random_state=0,
+            n_jobs=2,
+            population=population,
+        )
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        pop = search(True).fit(X, Y)
+        # 2 steps x 2 folds, each of 5 members in two chunks (two threads)
+        assert sorted(chunks) == [2] * 4 + [3] * 4
+        one = search(False).fit(X, Y)
+    assert len(chunks) == 8
+    # 30 L-BFGS iterations: SciPy's steps, float64 rounding apart.
+    _assert_same_results(pop, one, rtol=1e-8)
+    assert pop.best_params_ == one.best_params_
 
 
 def test_population_rejects_non_boolean():
