@@ -27,12 +27,13 @@ trained as a population and one candidate at a time (float64, the study's
 dtype), with the 100-step search each implies and how far the two paths'
 scores lie apart, beside how far apart the one-at-a-time fits of the first
 10 candidates land when only their rounding changes (the same fits with the
-NumPy kernels, ``engine="numpy"``).
+NumPy kernels, ``engine="numpy"``). ``--full-standardised`` runs the real
+standardised QANN search (50 x 100 steps) as a population.
 
 Run::
 
     python benchmarks/bench_population.py [--repeats 3] [--full [--full-dtype float32]]
-        [--standardised]
+        [--standardised] [--full-standardised]
 
 The kernels' vector width is printed first (``SKLEARN_QANN_VECTOR_BITS``,
 default 512 bits; ``benchmarks/bench_kernels.py --compare-widths`` compares
@@ -110,12 +111,12 @@ def robot_data(n_samples=1000, seed=1):
     return StandardScaler().fit_transform(X), StandardScaler().fit_transform(y)
 
 
-def standardised_step(Net, population, X, Y, max_iter=5000):
+def standardised_step(Net, population, X, Y, max_iter=5000, n_iterations=1):
     search = PSOSearchCV(
         Net(solver="lbfgs", max_iter=max_iter, random_state=0),
         {"alpha": Real(1e-7, 1e-1, prior="log-uniform")},
         n_particles=50,
-        n_iterations=1,
+        n_iterations=n_iterations,
         cv=ShuffleSplit(1, test_size=0.2, random_state=0),
         n_jobs=-1,
         random_state=0,
@@ -211,6 +212,7 @@ def main(argv=None):
         "--full-dtype", choices=["float32", "float64"], default="float32"
     )
     parser.add_argument("--standardised", action="store_true")
+    parser.add_argument("--full-standardised", action="store_true")
     args = parser.parse_args(argv)
     print(f"fused kernels' vector width: {_vector_width.VECTOR_BITS} bits")
     warnings.simplefilter("ignore", ConvergenceWarning)
@@ -275,6 +277,13 @@ def main(argv=None):
         print(f"   full run ({args.full_dtype or 'float64'}): {t_full / 60:.1f} min")
     if args.standardised:
         report_standardised()
+    if args.full_standardised:
+        X, Y = robot_data()
+        t_full, _ = standardised_step(QANNRegressor, True, X, Y, n_iterations=100)
+        print(
+            "3b. The real standardised QANN search (50 x 100 L-BFGS candidates, "
+            f"population): {t_full / 60:.1f} min"
+        )
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"4. Peak resident memory: {peak:.0f} MB")
 

@@ -144,7 +144,7 @@ def train_chunk_lbfgs(network, inits, X, Y, w, alphas, config):
         a = alpha[live]
         if np.any(a):
             # As the single network's kernel: the penalty on the weights only.
-            W = _flatten(members)[:, weights]
+            W = points[:, weights].astype(dtype, copy=False)
             loss = loss + 0.5 * a * (W * W).sum(axis=1).astype(np.float64) / w_sum
             grad[:, weights] += (a / w_sum)[:, None] * W
         finite = np.isfinite(loss) & np.isfinite(grad).all(axis=1)
