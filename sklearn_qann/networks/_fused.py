@@ -17,8 +17,10 @@ single network.
 
 The transcendentals are polynomials that the compiler vectorises:
 ``exp(-|z|)`` by Cody-Waite range reduction and a Taylor polynomial whose
-power of two is assembled from its exponent bits, and the sine and cosine of
-the qubit angle by Taylor polynomials. Their degrees follow the dtype (13,
+power of two is assembled from its exponent bits in registers, and the sine
+and cosine of the qubit angle by Taylor polynomials; in float32 the
+sigmoid's reciprocal is the CPU's estimate and a Newton step
+(:mod:`._intrinsics`). Their degrees follow the dtype (13,
 15 and 16 in float64; 7, 9 and 10 in float32), so that in float64 they are
 within a few ulp of NumPy's and the results equal the plain kernels' to
 rounding, and in float32 within a few float32 ulp. Every kernel is compiled
@@ -39,6 +41,7 @@ from numba.extending import overload
 
 from . import _network
 from ._denormals import flush_subnormals, restore_subnormals
+from ._intrinsics import approximate_reciprocal, estimate_reciprocals, power_of_two
 from ._vector_width import prefer_vector_width
 
 #: Activation name -> the integer code the compiled kernels branch on.
@@ -52,11 +55,34 @@ CODES = {
     "qlinear": 6,
 }
 
+
+def _without_reference_counts():
+    """numba's option that compiles a function without its runtime (NRT).
+
+    The kernels allocate nothing, but every row or block they slice is an
+    array view whose reference count numba raises and lowers with atomic
+    instructions: about 10 pairs per hidden unit and block, each a full
+    memory barrier in the middle of the streaming loops. Without the runtime
+    the views are plain pointers, with bit-identical results (the gain is
+    in docs/performance.md). The option is numba's internal
+    ``_nrt``; where a numba release lacks it, the kernels keep the runtime.
+    """
+    try:
+        from numba.core.cpu import CPUTargetOptions
+    except ImportError:  # pragma: no cover - numba's layout changed
+        return {}
+    return {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
+
+
 # Contraction to FMA and no signed zeros only: no reassociation, so sums keep
 # the plain kernels' order up to the FMA rounding. error_model="numpy" drops
 # the zero-division checks that would stop the loops from vectorising.
 _OPTIONS = dict(
-    fastmath={"nsz", "contract"}, error_model="numpy", nogil=True, cache=True
+    fastmath={"nsz", "contract"},
+    error_model="numpy",
+    nogil=True,
+    cache=True,
+    **_without_reference_counts(),
 )
 
 # Layout of the constants vector: every constant is read from it, so that one
@@ -69,16 +95,16 @@ _COS0 = _SIN0 + 8  # 9 Taylor coefficients of cos: (-1)^k/(2k)!
 
 
 def kernel_constants(dtype):
-    """``(constants, int dtype, exponent bias, mantissa bits)`` for ``dtype``."""
+    """``(constants, exponent bias, mantissa bits)`` for ``dtype``."""
     dtype = np.dtype(dtype)
     if dtype == np.float64:
         # Cody & Waite's split of ln 2: hi has trailing zero bits, so n * hi
         # is exact for the exponents that occur.
         ln2_hi, ln2_lo = 6.93147180369123816490e-01, 1.90821492927058770002e-10
-        floor, itype, bias, bits = -708.0, np.int64, 1023, 52
+        floor, bias, bits = -708.0, 1023, 52
     elif dtype == np.float32:
         ln2_hi, ln2_lo = 0.693145751953125, 1.428606765330187e-06
-        floor, itype, bias, bits = -87.0, np.int32, 127, 23
+        floor, bias, bits = -87.0, 127, 23
     else:
         raise TypeError(
             f"The fused kernels compute in float32 or float64, not {dtype}."
@@ -87,7 +113,7 @@ def kernel_constants(dtype):
     values += [1 / math.factorial(k) for k in range(14)]
     values += [(-1) ** k / math.factorial(2 * k + 1) for k in range(8)]
     values += [(-1) ** k / math.factorial(2 * k) for k in range(9)]
-    return np.array(values, dtype=dtype), itype, bias, bits
+    return np.array(values, dtype=dtype), bias, bits
 
 
 class Scratch:
@@ -98,16 +124,13 @@ class Scratch:
     """
 
     def __init__(self, n_hidden, n_outputs, dtype, rows=None):
-        self.constants, itype, self.bias, self.bits = kernel_constants(dtype)
+        self.constants, self.bias, self.bits = kernel_constants(dtype)
         rows = ROWS if rows is None else rows
         self.a_h = np.empty((n_hidden, rows), dtype)
         self.d_h = np.empty((n_hidden, rows), dtype)
         self.z_o = np.empty((n_outputs, rows), dtype)
         self.a_o = np.empty((n_outputs, rows), dtype)
         self.d_o = np.empty((n_outputs, rows), dtype)
-        self.ints = np.empty(rows, itype)
-        # The same memory read as floats: the powers of two built bit by bit.
-        self.powers = self.ints.view(dtype)
 
     def buffers(self):
         return (
@@ -116,8 +139,6 @@ class Scratch:
             self.z_o,
             self.a_o,
             self.d_o,
-            self.ints,
-            self.powers,
             self.constants,
             self.bias,
             self.bits,
@@ -139,6 +160,25 @@ def _sin_poly(u, u2, c):  # sin(u) for 0 < u <= pi / 4, u2 = u * u
 
 def _cos_poly(u2, c):  # cos(u) for 0 < u <= pi / 4
     raise NotImplementedError
+
+
+def _reciprocal(x, c):  # 1 / x for 1 <= x <= 2
+    raise NotImplementedError
+
+
+@overload(_reciprocal, inline="always")
+def _reciprocal_impl(x, c):
+    if x == types.float32:  # the CPU's estimate and a Newton step: 1-2 ulp
+
+        def impl(x, c):
+            return approximate_reciprocal(x)
+
+        return impl
+
+    def impl(x, c):
+        return c[_EXP0] / x
+
+    return impl
 
 
 @overload(_exp_poly, inline="always")
@@ -225,7 +265,7 @@ def _cos_poly_impl(u2, c):
 
 
 @njit(inline="always", **_OPTIONS)
-def _exp_neg_abs(z, out, ints, powers, c, bias, bits):
+def _exp_neg_abs(z, out, c, bias, bits):
     """``out = exp(-|z|)`` (flushed to the smallest normal number below the floor)."""
     log2e, hi, lo, floor, half = (
         c[_LOG2E],
@@ -239,14 +279,11 @@ def _exp_neg_abs(z, out, ints, powers, c, bias, bits):
         x = max(-abs(z[i]), floor)
         k = np.trunc(x * log2e - half)  # x <= 0: truncating (t - 1/2) rounds t
         r = (x - k * hi) - k * lo  # |r| <= ln(2) / 2
-        out[i] = _exp_poly(r, c)
-        ints[i] = (int(k) + bias) << bits  # the bits of 2^k
-    for i in range(n):
-        out[i] *= powers[i]
+        out[i] = _exp_poly(r, c) * power_of_two(k, bias, bits)
 
 
 @njit(inline="always", **_OPTIONS)
-def activate(code, z, a, d, ints, powers, c, bias, bits):
+def activate(code, z, a, d, c, bias, bits):
     """``a = f(z)`` and ``d = f'(z)`` for the activation ``code``, elementwise."""
     n = z.shape[0]
     one = c[_EXP0]
@@ -263,11 +300,11 @@ def activate(code, z, a, d, ints, powers, c, bias, bits):
             a[i] = x if pos else zero
             d[i] = one if pos else zero
         return
-    _exp_neg_abs(z, a, ints, powers, c, bias, bits)  # a = exp(-|z|)
+    _exp_neg_abs(z, a, c, bias, bits)  # a = exp(-|z|)
     if code == 2:  # logistic: sigmoid(|z|) = 1 / (1 + e), sigmoid(-|z|) = e / (1 + e)
         for i in range(n):
             e = a[i]
-            r = one / (one + e)
+            r = _reciprocal(one + e, c)
             s = e * r
             a[i] = r if z[i] >= 0 else s
             d[i] = r * s
@@ -284,7 +321,7 @@ def activate(code, z, a, d, ints, powers, c, bias, bits):
     for i in range(n):
         # The qubit angle's smaller sine, as in _activations._half_angle_terms.
         e = a[i]
-        r = one / (one + e)  # sigmoid(|z|)
+        r = _reciprocal(one + e, c)  # sigmoid(|z|)
         s = e * r  # sigmoid(-|z|)
         u = s * half_pi  # in (0, pi/4]
         u2 = u * u
@@ -373,7 +410,7 @@ def _backward_one(delta, d, a, do0, w0, m):
 @njit(inline="always", **_OPTIONS)
 def _forward_block(
     Zt, p, s0, m, b1, W2, b2, hidden_code, output_code,
-    A, D, Zo, Ao, Do, ints, powers, c, bias, bits,
+    A, D, Zo, Ao, Do, c, bias, bits,
 ):  # fmt: skip
     """Member ``p``'s hidden and output activations and slopes for samples
     ``s0 : s0 + m`` (into ``A``, ``D``, ``Ao``, ``Do``); adds the hidden
@@ -390,7 +427,7 @@ def _forward_block(
             z[i] += bh
         activate(
             hidden_code, z, a[:m], D[h, :m],
-            ints, powers, c, bias, bits,
+            c, bias, bits,
         )  # fmt: skip
         if K == 2:  # the study's (mass, inertia): one pass over a
             w0, w1, zo0, zo1 = W2[p, h, 0], W2[p, h, 1], Zo[0], Zo[1]
@@ -406,7 +443,7 @@ def _forward_block(
     for k in range(K):
         activate(
             output_code, Zo[k, :m], Ao[k, :m], Do[k, :m],
-            ints, powers, c, bias, bits,
+            c, bias, bits,
         )  # fmt: skip
 
 
@@ -430,8 +467,6 @@ def row_pass(
     Zo,
     Ao,
     Do,
-    ints,
-    powers,
     c,
     bias,
     bits,
@@ -448,6 +483,7 @@ def row_pass(
     block, contiguous in memory; the weights are scalars.
     """
     prefer_vector_width()
+    estimate_reciprocals()
     mxcsr = flush_subnormals()
     n_samples = Zt.shape[1]
     P, H, K = W2.shape
@@ -457,7 +493,7 @@ def row_pass(
             m = min(step, n_samples - s0)
             _forward_block(
                 Zt, p, s0, m, b1, W2, b2, hidden_code, output_code,
-                A, D, Zo, Ao, Do, ints, powers, c, bias, bits,
+                A, D, Zo, Ao, Do, c, bias, bits,
             )  # fmt: skip
             for k in range(K):
                 ao, do, y = Ao[k], Do[k], Yt[k, s0 : s0 + m]
@@ -515,14 +551,13 @@ def predict_pass(
     Zo,
     Ao,
     Do,
-    ints,
-    powers,
     c,
     bias,
     bits,
 ):
     """Forward only: ``out`` (P, K, n_samples) from ``Zt`` as in :func:`row_pass`."""
     prefer_vector_width()
+    estimate_reciprocals()
     mxcsr = flush_subnormals()
     n_samples = Zt.shape[1]
     P, H, K = W2.shape
@@ -532,7 +567,7 @@ def predict_pass(
             m = min(step, n_samples - s0)
             _forward_block(
                 Zt, p, s0, m, b1, W2, b2, hidden_code, output_code,
-                A, D, Zo, Ao, Do, ints, powers, c, bias, bits,
+                A, D, Zo, Ao, Do, c, bias, bits,
             )  # fmt: skip
             for k in range(K):
                 ao, o = Ao[k], out[p, k, s0 : s0 + m]

@@ -17,11 +17,14 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+from numba import njit
 from threadpoolctl import threadpool_limits
 
 from . import _fused
 from ._population_lbfgs import train_chunk_lbfgs
 from ._solvers import DIVERGENCE_FACTOR, TrainHistory
+
+_DIVERGENCE_FACTOR = float(DIVERGENCE_FACTOR)  # a compile-time constant
 
 #: Members trained together by one thread. Wider chunks make wider products
 #: and share an epoch's Python work among more members; the row pass works
@@ -31,9 +34,92 @@ from ._solvers import DIVERGENCE_FACTOR, TrainHistory
 CHUNK = 32
 
 
-def _penalty(layout):
-    W1, _, W2, _ = layout
-    return (W1**2).sum(axis=(1, 2)) + (W2**2).sum(axis=(1, 2))
+@njit(nogil=True, cache=True, error_model="numpy")
+def _descend(params, grads, out, step, shrink, squares, finite):
+    """One gradient step of every member of one parameter block, in place of
+    a dozen NumPy temporaries an epoch.
+
+    ``params``, ``grads`` and ``out`` are ``(P, n)``; ``out = params - step
+    * (grads + params * shrink)`` member by member, in this order and without
+    fused multiply-adds, as the single fit's NumPy update computes it.
+    ``shrink`` is ``alpha / sum(w)`` for a weight block and None for a bias
+    block; a weight block adds each member's sum of squared weights (before
+    the step) to ``squares``. ``finite[p]`` becomes False where a member's
+    step is not finite.
+    """
+    P, n = params.shape
+    for p in range(P):
+        rate = step[p]
+        ok = True
+        if shrink is None:
+            for j in range(n):
+                v = params[p, j] - rate * grads[p, j]
+                out[p, j] = v
+                ok &= np.isfinite(v)
+        else:
+            a = shrink[p]
+            total = squares[p]
+            for j in range(n):
+                w = params[p, j]
+                total += w * w
+                v = w - rate * (grads[p, j] + w * a)
+                out[p, j] = v
+                ok &= np.isfinite(v)
+            squares[p] = total
+        finite[p] &= ok
+
+
+# What became of a member in an epoch (see :func:`_record`).
+_LIVE, _BLOWN, _NON_FINITE, _CONVERGED = 0, 1, 2, 3
+
+
+@njit(nogil=True, cache=True, error_model="numpy")
+def _record(
+    epoch, sq, constants, penalty, squares, finite, ids, reference, losses,
+    rmses, best_loss, no_improvement, n_iter, tol, patience, status,
+):  # fmt: skip
+    """One epoch's losses and stopping rules for every live member.
+
+    The arithmetic is the single fit's, in its order and dtypes: ``mse =
+    sq / sum(w)`` and ``loss = 1/2 mean(mse)`` in the data's dtype
+    (``constants`` holds ``sum(w)``, the number of outputs and 1/2 in it),
+    plus the penalty ``1/2 alpha squares / sum(w)`` in float64 (``penalty``
+    is ``alpha``, or None). Writes each member's ``status``: blown up on
+    the loss (:data:`_BLOWN`, against ``DIVERGENCE_FACTOR`` times its first
+    loss), a non-finite step (:data:`_NON_FINITE`), converged by
+    scikit-learn's rule (:data:`_CONVERGED`, recorded like a live member)
+    or :data:`_LIVE`. The records are by original index (``ids``).
+    """
+    w_sum, n_outputs, half = constants[0], constants[1], constants[2]
+    w_sum64 = np.float64(w_sum)
+    P, K = sq.shape
+    for j in range(P):
+        p = ids[j]
+        total = sq[j, 0] / w_sum
+        for k in range(1, K):
+            total += sq[j, k] / w_sum
+        loss = np.float64(half * (total / n_outputs))
+        if penalty is not None:
+            loss = loss + 0.5 * penalty[j] * np.float64(squares[j]) / w_sum64
+        if epoch == 1:
+            reference[p] = loss
+        if not loss <= _DIVERGENCE_FACTOR * max(reference[p], 1.0):
+            status[j] = _BLOWN
+            continue
+        if not finite[j]:
+            status[j] = _NON_FINITE
+            continue
+        n_iter[p] = epoch
+        losses[epoch - 1, p] = loss
+        for k in range(K):
+            rmses[epoch - 1, p, k] = np.sqrt(sq[j, k] / w_sum)
+        # scikit-learn's rule, as _solvers._update_no_improvement.
+        if loss > best_loss[p] - tol:
+            no_improvement[p] += 1
+        else:
+            no_improvement[p] = 0
+        best_loss[p] = min(best_loss[p], loss)
+        status[j] = _CONVERGED if no_improvement[p] > patience else _LIVE
 
 
 def _select(layout, keep):
@@ -48,6 +134,7 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
     codes = tuple(_fused.CODES[act.name] for act in network.activations)
     w_total = w.sum()  # in X's dtype, as the kernel would sum it
     w_sum = float(w_total)
+    constants = np.array([w_total, n_outputs, 0.5], dtype)
     P = len(inits)
     layout = _fused.to_layout([c for c, _ in inits], [b for _, b in inits])
     previous = layout
@@ -89,59 +176,48 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
         sq, gW1, gb1, gW2, gb2 = _fused.squared_errors_and_gradients(
             layout, X, Y, w, codes, scratch, w_sum=w_total
         )
-        mse = sq / w_sum  # (P, K)
-        loss = 0.5 * mse.mean(axis=1)
+        live_count = len(ids)
         penalised = bool(np.any(a))
-        if penalised:
-            loss = loss + 0.5 * a * _penalty(layout) / w_sum
-        loss = loss.astype(np.float64)
-        if epoch == 1:
-            reference[ids] = loss
-        blown = ~(loss <= DIVERGENCE_FACTOR * np.maximum(reference[ids], 1.0))
-
-        if penalised:
-            s = (a / w_sum).astype(dtype)[:, None, None]
-            gW1 = gW1 + layout[0] * s
-            gW2 = gW2 + layout[2] * s
+        shrink = (a / w_sum).astype(dtype) if penalised else None
         step = rate.astype(dtype)
-        new = tuple(
-            part - step.reshape((-1,) + (1,) * (part.ndim - 1)) * grad
-            for part, grad in zip(layout, (gW1, gb1, gW2, gb2))
-        )
-        finite = np.ones(len(ids), dtype=bool)
-        for part in new:
-            finite &= np.isfinite(part.reshape(len(ids), -1)).all(axis=1)
-        # Diverged on the loss: back to the weights before the last update.
-        bad = np.flatnonzero(blown)
-        for j in bad:
-            diverged_epoch[ids[j]] = epoch
-        finish(bad, previous, False)
-        # Diverged on the update: keep the weights whose loss was sane.
-        bad = np.flatnonzero(~blown & ~finite)
-        for j in bad:
-            diverged_epoch[ids[j]] = epoch
-        finish(bad, layout, False)
-        done = blown | ~finite
-
-        live = np.flatnonzero(~done)
-        p = ids[live]
-        value = loss[live]
-        n_iter[p] = epoch
-        losses[epoch - 1, p] = value
-        rmses[epoch - 1, p] = np.sqrt(mse[live])
-        # scikit-learn's rule, as _solvers._update_no_improvement.
-        stale = value > best_loss[p] - tol
-        no_improvement[p] = np.where(stale, no_improvement[p] + 1, 0)
-        best_loss[p] = np.minimum(best_loss[p], value)
-        converged = live[no_improvement[p] > patience]
+        squares = np.zeros(live_count, dtype)
+        finite = np.ones(live_count, dtype=bool)
+        new = tuple(np.empty_like(part) for part in layout)
+        for part, grad, out, block_shrink in zip(
+            layout, (gW1, gb1, gW2, gb2), new, (shrink, None, shrink, None)
+        ):
+            _descend(
+                part.reshape(live_count, -1),
+                grad.reshape(live_count, -1),
+                out.reshape(live_count, -1),
+                step,
+                block_shrink,
+                squares,
+                finite,
+            )
+        status = np.empty(live_count, dtype=np.int8)
+        _record(
+            epoch, sq, constants, a if penalised else None, squares, finite,
+            ids, reference, losses, rmses, best_loss, no_improvement, n_iter,
+            tol, patience, status,
+        )  # fmt: skip
+        changed = bool(status.any())
+        if changed:
+            # Diverged on the loss: back to the weights before the last
+            # update; on the update: keep the weights whose loss was sane.
+            for code, params_layout in ((_BLOWN, previous), (_NON_FINITE, layout)):
+                bad = np.flatnonzero(status == code)
+                for j in bad:
+                    diverged_epoch[ids[j]] = epoch
+                finish(bad, params_layout, False)
         previous, layout = layout, new
-        finish(converged, layout, True)
-        done[converged] = True
+        if changed:
+            finish(np.flatnonzero(status == _CONVERGED), layout, True)
         if epoch == config.max_iter:
-            finish(np.flatnonzero(~done), layout, False)
+            finish(np.flatnonzero(status == _LIVE), layout, False)
             break
-        if done.any():
-            keep = np.flatnonzero(~done)
+        if changed:
+            keep = np.flatnonzero(status == _LIVE)
             if keep.size == 0:
                 break
             layout, previous = _select(layout, keep), _select(previous, keep)

@@ -37,8 +37,6 @@ def test_activate_matches_the_plain_value_and_derivative(name, dtype, rtol, atol
         z.astype(dtype),
         a,
         d,
-        scratch.ints,
-        scratch.powers,
         scratch.constants,
         scratch.bias,
         scratch.bits,

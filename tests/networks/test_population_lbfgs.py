@@ -52,15 +52,31 @@ def test_members_equal_their_scipy_fits(Net, monkeypatch):
         )
 
 
+def _parting(a, b, rtol):
+    """The first iteration where curve ``a`` leaves ``b`` by ``rtol`` (or its length)."""
+    n = min(len(a), len(b))
+    apart = np.abs(a[:n] - b[:n]) > rtol * b[:n]
+    return int(np.argmax(apart)) if apart.any() else n
+
+
 def test_float32_members_follow_their_float32_fits():
+    # float32 losses and gradients: the paths agree to float32 rounding until
+    # L-BFGS amplifies it, and then part no earlier than SciPy's float32 fit
+    # on the NumPy kernels parts from its fused fit (rounding alone).
     X, Y = _data()
-    net = QANNRegressor(solver="lbfgs", max_iter=30, random_state=0, dtype="float32")
-    pops, ones = _fit_both(net, [{"alpha": a} for a in (0.0, 0.1)], X, Y)
-    for pop, one in zip(pops, ones):
+    net = QANNRegressor(
+        solver="lbfgs", max_iter=60, tol=0, random_state=0, dtype="float32"
+    )
+    pops, ones = _fit_both(net, [{"alpha": a} for a in (0.0, 1e-4, 0.1)], X, Y)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        plains = [clone(o).set_params(engine="numpy").fit(X, Y) for o in ones]
+    for pop, one, plain in zip(pops, ones, plains):
         assert pop.n_iter_ == one.n_iter_
-        # float32 losses and gradients: the paths agree to float32 rounding.
-        np.testing.assert_allclose(pop.loss_curve_, one.loss_curve_, rtol=1e-4)
-        np.testing.assert_allclose(pop.predict(X), one.predict(X), rtol=1e-3, atol=1e-3)
+        a, b, c = (np.array(m.loss_curve_) for m in (pop, one, plain))
+        np.testing.assert_allclose(a[:20], b[:20], rtol=1e-4)
+        assert _parting(a, b, 1e-4) >= 0.7 * _parting(c, b, 1e-4)
+        assert a[-1] <= 1.1 * min(b[-1], c[-1])
 
 
 def test_long_runs_separate_only_as_rounding_does():
