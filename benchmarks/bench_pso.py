@@ -132,6 +132,11 @@ def bench_ridge():
     )
 
 
-if __name__ == "__main__":
+def main():
     bench_minimize()
     bench_ridge()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

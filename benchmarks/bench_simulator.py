@@ -30,7 +30,7 @@ from sklearn_qann.robot import (
     simulate,
 )
 from sklearn_qann.robot._dynamics import plant_rhs
-from sklearn_qann.robot._simulator import _reference_tables, _rmse_profile
+from sklearn_qann.robot._simulator import _reference_tables
 
 
 def robots(n, seed=0):
@@ -69,7 +69,9 @@ def ivp_features(mass, inertia, dt=0.01, n_ck=20, **ivp_kw):
     ]
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, t_eval=t_eval, **ivp_kw)
     e2 = (ref["X"][::2] - sol.y[0]) ** 2 + (ref["Y"][::2] - sol.y[1]) ** 2
-    return _rmse_profile(e2[:, None], n_ck, False)[0], sol.nfev
+    # The simulator's features: the RMSE over each of n_ck equal windows of
+    # the run (sample 0, t = 0, is in none), computed here independently.
+    return np.sqrt(e2[1:].reshape(n_ck, -1).mean(axis=1)), sol.nfev
 
 
 def speed(repeats, n_ivp):
