@@ -284,8 +284,22 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         with np.errstate(
             over="ignore", invalid="ignore", divide="ignore", under="ignore"
         ):
+            if prefit is None and self._trains_alone_as_population(
+                kernel, reset, incremental, early_stopping
+            ):
+                prefit = train_population(
+                    network,
+                    [(coefs, intercepts)],
+                    X,
+                    Y,
+                    sample_weight,
+                    [float(self.learning_rate_init)],
+                    [float(self.alpha)],
+                    config,
+                )[0]
             if prefit is not None:
-                # Trained with its swarm step's population (PSOSearchCV).
+                # Trained ahead: by its swarm step's population (PSOSearchCV)
+                # or as a population of one (above).
                 coefs[:], intercepts[:], self._history, converged = prefit
                 history = self._history
             elif self.solver == "lbfgs":
@@ -488,6 +502,23 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
     def _compute_dtype(self, X):
         """float32 or float64: ``dtype`` when set, else X's."""
         return np.dtype(self.dtype) if self.dtype is not None else X.dtype
+
+    def _trains_alone_as_population(self, kernel, reset, incremental, early_stopping):
+        """Whether this fit trains as a population of one.
+
+        A fresh full-batch ``gd`` fit on the fused kernels takes the same
+        epochs as :func:`._solvers.run_first_order` (equal to 1e-9,
+        ``tests/networks/test_population.py``), with a compiled step and
+        records in place of that loop's NumPy work an epoch.
+        """
+        return (
+            kernel is not None
+            and reset
+            and not incremental
+            and self.solver == "gd"
+            and not early_stopping
+            and not self.verbose
+        )
 
     def _kernel(self, network, dtype):
         """The fused kernel for this network, or None for the plain NumPy one."""

@@ -8,7 +8,19 @@ from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
 from sklearn_qann import CANNRegressor, QANNRegressor
-from sklearn_qann.networks import _population, _population_cache
+from sklearn_qann.networks import _population, _population_cache, _regressors
+
+
+@pytest.fixture(autouse=True)
+def _single_fits_in_the_general_loop(monkeypatch):
+    # A plain gd fit trains as a population of one; the references here are
+    # the general first-order loop (_solvers.run_first_order), which the
+    # population must equal.
+    monkeypatch.setattr(
+        _regressors._BaseQuantumMLP,
+        "_trains_alone_as_population",
+        lambda self, *args: False,
+    )
 
 
 def _data(n=200, seed=0):
@@ -127,3 +139,33 @@ def test_parameter_names_are_cached_per_class():
     assert sorted(_WiderQANN().get_params()) == ["extra", "max_iter"]
     assert "extra" not in CANNRegressor().get_params()
     assert clone(QANNRegressor(alpha=0.5)).alpha == 0.5
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {},
+        {"alpha": 1.0, "learning_rate_init": 0.05},
+        {"learning_rate_init": 50.0},  # diverges: rolled back as in the loop
+        {"dtype": "float32", "tol": 0.0},
+    ],
+)
+def test_a_plain_gd_fit_is_a_population_of_one(params, monkeypatch):
+    X, Y = _data()
+    w = np.linspace(0.5, 1.5, X.shape[0])
+    net = QANNRegressor(max_iter=120, random_state=0, **params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        general = clone(net).fit(X, Y, sample_weight=w)
+        monkeypatch.undo()  # the route of every plain gd fit
+        sizes = []
+        train = _population.train_population
+
+        def spy(network, inits, *args, **kwargs):
+            sizes.append(len(inits))
+            return train(network, inits, *args, **kwargs)
+
+        monkeypatch.setattr(_regressors, "train_population", spy)
+        alone = clone(net).fit(X, Y, sample_weight=w)
+    assert sizes == [1]
+    _compare(alone, general, rtol=2e-5 if params.get("dtype") else 1e-9)
