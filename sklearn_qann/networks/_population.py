@@ -171,15 +171,17 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
             )
             results[p] = (coefs, intercepts, history, converged)
 
+    members_changed = True
     for epoch in range(1, config.max_iter + 1):
-        a, rate = alpha[ids], lr[ids]
+        if members_changed:  # the live members' rates, in the data's dtype
+            live_count = len(ids)
+            penalty = alpha[ids] if np.any(alpha[ids]) else None
+            shrink = None if penalty is None else (penalty / w_sum).astype(dtype)
+            step = lr[ids].astype(dtype)
+            members_changed = False
         sq, gW1, gb1, gW2, gb2 = _fused.squared_errors_and_gradients(
             layout, X, Y, w, codes, scratch, w_sum=w_total
         )
-        live_count = len(ids)
-        penalised = bool(np.any(a))
-        shrink = (a / w_sum).astype(dtype) if penalised else None
-        step = rate.astype(dtype)
         squares = np.zeros(live_count, dtype)
         finite = np.ones(live_count, dtype=bool)
         new = tuple(np.empty_like(part) for part in layout)
@@ -197,7 +199,7 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
             )
         status = np.empty(live_count, dtype=np.int8)
         _record(
-            epoch, sq, constants, a if penalised else None, squares, finite,
+            epoch, sq, constants, penalty, squares, finite,
             ids, reference, losses, rmses, best_loss, no_improvement, n_iter,
             tol, patience, status,
         )  # fmt: skip
@@ -222,6 +224,7 @@ def _train_chunk(network, inits, X, Y, w, learning_rates, alphas, config):
                 break
             layout, previous = _select(layout, keep), _select(previous, keep)
             ids = ids[keep]
+            members_changed = True
     return results
 
 
