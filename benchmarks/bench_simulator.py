@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_simulator.py                 # speed: batch RK4 vs solve_ivp loop
+    python benchmarks/bench_simulator.py                 # speed: compiled vs NumPy batch vs solve_ivp
     python benchmarks/bench_simulator.py --step-study    # RK4 step size vs solve_ivp
     python benchmarks/bench_simulator.py --least-squares # LS bias/spread under noise
     python benchmarks/bench_simulator.py --identifiability  # MLP R^2 vs noise
@@ -10,7 +10,8 @@ Run from the repository root::
 
 The speed section simulates 1000 robots of the default scenario (mass
 U[5, 20] kg, inertia U[0.1, 0.25] kg m^2) with ``CarLikeRobotSimulator``
-(best of ``--repeats``), then a per-robot ``scipy.integrate.solve_ivp`` loop
+(best of ``--repeats``), its compiled closed loop (the default) and the NumPy
+batch alternately, and checks that their features agree; then a per-robot ``scipy.integrate.solve_ivp`` loop
 on the same closed loop for ``--ivp-robots`` robots, extrapolated linearly to
 1000 robots.  Times with ``time.perf_counter``.
 """
@@ -25,12 +26,13 @@ from sklearn_qann.robot import (
     CarLikeRobotSimulator,
     PDController,
     RobotParams,
+    _simulator,
     default_path,
     identify_least_squares,
     simulate,
 )
 from sklearn_qann.robot._dynamics import plant_rhs
-from sklearn_qann.robot._simulator import _reference_tables
+from sklearn_qann.robot._simulator import _initial_state, _reference_tables
 
 
 def robots(n, seed=0):
@@ -59,14 +61,7 @@ def ivp_features(mass, inertia, dt=0.01, n_ck=20, **ivp_kw):
         y = y[:, None]
         return plant_rhs(t, y, ctrl(stage, y, params), m, iz, params)[:, 0]
 
-    y0 = [
-        ref["X"][0],
-        ref["Y"][0],
-        ref["psi"][0],
-        ref["speed"][0],
-        0.0,
-        ref["yaw_rate"][0],
-    ]
+    y0 = _initial_state(ref)
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, t_eval=t_eval, **ivp_kw)
     e2 = (ref["X"][::2] - sol.y[0]) ** 2 + (ref["Y"][::2] - sol.y[1]) ** 2
     # The simulator's features: the RMSE over each of n_ck equal windows of
@@ -74,19 +69,40 @@ def ivp_features(mass, inertia, dt=0.01, n_ck=20, **ivp_kw):
     return np.sqrt(e2[1:].reshape(n_ck, -1).mean(axis=1)), sol.nfev
 
 
+def _transform(sim, X, compiled):
+    """``sim.transform(X)`` with PDController's compiled loop on or off."""
+    saved, _simulator._COMPILED_LOOP = _simulator._COMPILED_LOOP, compiled
+    try:
+        t0 = time.perf_counter()
+        F = sim.transform(X)
+        return F, time.perf_counter() - t0
+    finally:
+        _simulator._COMPILED_LOOP = saved
+
+
 def speed(repeats, n_ivp):
     X = robots(1000)
     sim = CarLikeRobotSimulator()
-    sim.transform(X[:10])  # warm-up (path construction, imports)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        F = sim.transform(X)
-        times.append(time.perf_counter() - t0)
-    best = min(times)
+    sim.transform(X[:10])  # warm-up (path construction, compilation or cache load)
+    times = {True: [], False: []}
+    for _ in range(repeats):  # alternated, so both see the same machine
+        for compiled in (True, False):
+            F_route, elapsed = _transform(sim, X, compiled)
+            times[compiled].append(elapsed)
+            if compiled:
+                F = F_route
+            else:
+                F_numpy = F_route
+    best, best_numpy = min(times[True]), min(times[False])
+    for name, key in (("compiled loop (default)", True), ("NumPy batch", False)):
+        print(
+            f"batch RK4, {name}, 1000 robots, dt=0.01 s: best {min(times[key]):.3f} s "
+            f"of {repeats} (all: {', '.join(f'{t:.3f}' for t in times[key])})"
+        )
+    equal = "bit-identical" if np.array_equal(F, F_numpy) else "not bit-identical"
     print(
-        f"batch RK4, 1000 robots, dt=0.01 s: best {best:.3f} s of {repeats} "
-        f"(all: {', '.join(f'{t:.3f}' for t in times)})"
+        f"compiled / NumPy batch: {best / best_numpy:.3f}x; features {equal} "
+        f"(max relative difference {np.max(np.abs(F / F_numpy - 1)):.1e})"
     )
     kw = dict(method="RK45", rtol=1e-6, atol=1e-9)
     t0 = time.perf_counter()

@@ -29,6 +29,7 @@ from sklearn.utils import check_array, check_random_state
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import _check_feature_names_in, validate_data
 
+from ._closed_loop import closed_loop, loop_constants
 from ._controller import PDController
 from ._dynamics import N_STATE, body_forces, plant_rhs
 from ._integrate import rk4_batch
@@ -182,6 +183,20 @@ def _reference_tables(path, dt, n_checkpoints):
 _REF_KEYS = ("X", "Y", "cos", "sin", "speed", "curvature", "yaw_rate")
 
 
+def _initial_state(ref):
+    """Every robot starts on the path's first pose, at its speed and yaw rate."""
+    return np.array(
+        [
+            ref["X"][0],
+            ref["Y"][0],
+            ref["psi"][0],
+            ref["speed"][0],
+            0.0,
+            ref["yaw_rate"][0],
+        ]
+    )
+
+
 def _integrate(mass, inertia, tables, params, controller, dt, observe):
     """Run the batch on ``tables = _reference_tables(...)``, calling
     ``observe(k, y)`` at every grid point k = 0..N."""
@@ -189,9 +204,7 @@ def _integrate(mass, inertia, tables, params, controller, dt, observe):
     # Python floats per stage time: the reference costs nothing inside the loop.
     stage_refs = list(zip(*(ref[k].tolist() for k in _REF_KEYS)))
     n = mass.shape[0]
-    y0 = np.zeros((N_STATE, n))
-    y0[0], y0[1], y0[2] = ref["X"][0], ref["Y"][0], ref["psi"][0]
-    y0[3], y0[5] = ref["speed"][0], ref["yaw_rate"][0]
+    y0 = np.repeat(_initial_state(ref)[:, None], n, axis=1)
 
     def rhs(j, y):
         trig = np.cos(y[2]), np.sin(y[2])  # shared by controller and plant
@@ -201,6 +214,44 @@ def _integrate(mass, inertia, tables, params, controller, dt, observe):
     # A robot that loses the path may overflow; it is detected and reported.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         rk4_batch(rhs, y0, n_steps, dt, observe)
+
+
+#: Whether PDController's loop runs compiled (``_closed_loop``); the tests
+#: switch it off for their NumPy references.
+_COMPILED_LOOP = True
+
+
+def _runs_compiled(controller):
+    # A subclass may change the control law, which the compiled loop fixes.
+    return _COMPILED_LOOP and type(controller) is PDController
+
+
+def _integrate_compiled(
+    mass, inertia, tables, params, controller, dt, per_window, noise, record
+):
+    """The compiled loop on ``tables``: ``(sums, worst, states)`` as
+    ``_ErrorWindows`` and the observer of ``_run_full`` would have them."""
+    n_steps, ref = tables
+    n = mass.shape[0]
+    y0 = _initial_state(ref)
+    sums = np.zeros((n_steps // per_window, n))
+    worst = np.zeros(n)
+    states = np.zeros((n_steps + 1 if record else 0, N_STATE, n))
+    closed_loop(
+        np.ascontiguousarray(mass, dtype=np.float64),
+        np.ascontiguousarray(inertia, dtype=np.float64),
+        np.ascontiguousarray(np.stack([ref[key] for key in _REF_KEYS])),
+        y0,
+        loop_constants(params, controller),
+        float(dt),
+        int(n_steps),
+        int(per_window),
+        np.zeros((0, 2, n)) if noise is None else np.ascontiguousarray(noise),
+        sums,
+        worst,
+        states,
+    )
+    return sums, worst, states
 
 
 class _ErrorWindows:
@@ -301,15 +352,21 @@ def _features_chunk(
     if noise_std > 0:
         noise, _ = _robot_noise(entropy, mass, inertia, n_steps + 1, noise_std)
     windows = _ErrorWindows(n_steps, ref, n_checkpoints, len(mass), noise)
-    _integrate(
-        mass,
-        inertia,
-        tables,
-        params,
-        controller,
-        dt,
-        lambda k, y: windows.add(k, y[0], y[1]),
-    )
+    if _runs_compiled(controller):
+        windows.sums, windows.worst, _ = _integrate_compiled(
+            mass,
+            inertia,
+            tables,
+            params,
+            controller,
+            dt,
+            windows.per_window,
+            noise,
+            False,
+        )
+    else:
+        observe = lambda k, y: windows.add(k, y[0], y[1])  # noqa: E731
+        _integrate(mass, inertia, tables, params, controller, dt, observe)
     _check_divergence(mass, inertia, windows.worst, max_tracking_error, offset)
     return windows.features(cumulative)
 
@@ -339,18 +396,17 @@ def _run_full(
     mass, inertia = _check_robot_parameters(mass, inertia)
     path, params, controller = _defaults(path, params, controller)
     n = mass.shape[0]
-    steps = []
     tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
-    _integrate(
-        mass,
-        inertia,
-        tables,
-        params,
-        controller,
-        dt,
-        lambda k, y: steps.append(y.copy()),
-    )
-    states = np.stack(steps)  # (n_t, 6, n)
+    if _runs_compiled(controller):
+        per_window = n_steps // n_checkpoints
+        states = _integrate_compiled(
+            mass, inertia, tables, params, controller, dt, per_window, None, True
+        )[2]
+    else:
+        steps = []
+        observe = lambda k, y: steps.append(y.copy())  # noqa: E731
+        _integrate(mass, inertia, tables, params, controller, dt, observe)
+        states = np.stack(steps)  # (n_t, 6, n)
     n_t = n_steps + 1
     if heading_noise_std is None:
         # Two position markers on the axles, each with noise_std.
@@ -438,7 +494,9 @@ def simulate(
     All robots share the path, the controller and the constants of
     ``params``; only mass and inertia differ.  The closed loop (plant of
     :mod:`~sklearn_qann.robot._dynamics`, :class:`PDController`) is
-    integrated by fixed-step RK4 for the whole batch at once.
+    integrated by fixed-step RK4: compiled robot by robot for a
+    :class:`PDController` (:mod:`~sklearn_qann.robot._closed_loop`), as one
+    NumPy batch for any other controller, with the same arithmetic.
 
     Parameters
     ----------

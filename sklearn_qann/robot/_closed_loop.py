@@ -1,0 +1,226 @@
+r"""The closed loop compiled: :class:`PDController`, the plant and RK4, robot by robot.
+
+The NumPy batch (:func:`~sklearn_qann.robot._integrate.rk4_batch` around
+:func:`~sklearn_qann.robot._dynamics.plant_rhs` and
+:meth:`PDController.__call__`) spends its time in about 60 small array
+operations per stage: at 1000 robots each one is a few microseconds of
+dispatch for a few hundred nanoseconds of arithmetic.  Here one compiled
+loop runs each robot through the whole path with its state in registers,
+and accumulates the squared position error per window as it goes.
+
+The arithmetic is the NumPy path's, operation for operation: the same
+expressions in the same order, no contraction to FMA, no reassociation
+(numba's default, ``fastmath`` off), and ``sin``/``cos``/``sqrt`` from the
+same correctly rounded or libm routines NumPy calls for float64.  So the
+features are the NumPy path's bit for bit where NumPy's float64 ``sin`` and
+``cos`` are libm's (``tests/robot/test_closed_loop.py`` checks both the
+premise and the features); elsewhere they agree to rounding.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["closed_loop", "loop_constants"]
+
+# Layout of the constants vector (plant, actuator limits, gains).
+(
+    _LF,
+    _LR,
+    _CF,
+    _CR,
+    _CU,
+    _CV,
+    _CRZ,
+    _FMAX,
+    _DMAX,
+    _EPS2,
+    _WHEELBASE,
+    _KP,
+    _KD,
+    _KN,
+    _KPSI,
+    _KR,
+) = range(16)
+
+
+def loop_constants(params, controller):
+    """The float64 vector the compiled loop reads its constants from.
+
+    Every product the NumPy path forms of two Python floats
+    (``params.speed_eps ** 2``, ``params.wheelbase``) is formed here the same
+    way, so that it rounds the same.
+    """
+    return np.array(
+        [
+            params.lf,
+            params.lr,
+            params.cornering_front,
+            params.cornering_rear,
+            params.viscous_surge,
+            params.viscous_sway,
+            params.viscous_yaw,
+            params.max_drive_force,
+            params.max_steer,
+            params.speed_eps**2,
+            params.wheelbase,
+            controller.kp_along,
+            controller.kd_along,
+            controller.k_cross,
+            controller.k_heading,
+            controller.k_yaw_rate,
+        ],
+        dtype=np.float64,
+    )
+
+
+_OPTIONS = dict(error_model="numpy", nogil=True, cache=True)
+
+
+@njit(inline="always", **_OPTIONS)
+def _saturate(x, limit):
+    z = x / limit
+    z2 = z * z
+    z4 = z2 * z2
+    return x / np.sqrt(np.sqrt(np.sqrt(1.0 + z4 * z4)))
+
+
+@njit(inline="always", **_OPTIONS)
+def _rhs(ref, j, x, y, psi, u, v, r, m, iz, k):
+    """One stage: PDController.__call__ then plant_rhs, in their order."""
+    xd, yd, cd, sd = ref[0, j], ref[1, j], ref[2, j], ref[3, j]
+    vd, kd, rd = ref[4, j], ref[5, j], ref[6, j]
+    c, s = math.cos(psi), math.sin(psi)
+    # PDController.__call__
+    ex, ey = xd - x, yd - y
+    vx, vy = u * c - v * s, u * s + v * c
+    e_s = cd * ex + sd * ey
+    e_n = cd * ey - sd * ex
+    de_s = vd - (cd * vx + sd * vy)
+    e_psi = sd * c - cd * s
+    force = k[_KP] * e_s + k[_KD] * de_s + k[_CU] * vd
+    delta = k[_WHEELBASE] * kd + k[_KN] * e_n + k[_KPSI] * e_psi + k[_KR] * (rd - r)
+    force = _saturate(force, k[_FMAX])
+    delta = _saturate(delta, k[_DMAX])
+    # body_forces
+    a, b = k[_LF], k[_LR]
+    inv_u = 1.0 / np.sqrt(u * u + k[_EPS2])
+    fyf = k[_CF] * (delta - (v + a * r) * inv_u)
+    fyr = k[_CR] * ((b * r - v) * inv_u)
+    fyf_c = fyf * math.cos(delta)
+    fx = force - fyf * math.sin(delta)
+    fy = fyf_c + fyr
+    mz = a * fyf_c - b * fyr
+    # plant_rhs
+    return (
+        u * c - v * s,
+        u * s + v * c,
+        r,
+        (fx - k[_CU] * u) / m + r * v,
+        (fy - k[_CV] * v) / m - r * u,
+        (mz - k[_CRZ] * r) / iz,
+    )
+
+
+@njit(**_OPTIONS)
+def closed_loop(
+    mass, inertia, ref, y0, k, dt, n_steps, per_window, noise, sums, worst, states
+):
+    """Integrate every robot and accumulate its squared errors per window.
+
+    Parameters
+    ----------
+    mass, inertia : float64 arrays of shape (n,)
+    ref : float64 array of shape (7, 2 * n_steps + 1)
+        ``X, Y, cos psi, sin psi, speed, curvature, yaw rate`` of the path at
+        the half steps.
+    y0 : float64 array of shape (6,)
+        The initial state, shared by all robots.
+    k : float64 array
+        :func:`loop_constants`.
+    dt : float
+    n_steps, per_window : int
+    noise : float64 array of shape (n_steps + 1, 2, n) or (0, 2, n)
+        Measurement noise on the positions; empty for none.
+    sums : float64 array of shape (n_steps // per_window, n), zeros
+        Out: sums of the squared measured error per window.
+    worst : float64 array of shape (n,), zeros
+        Out: largest true squared error, NaN once the state is not finite.
+    states : float64 array of shape (n_steps + 1, 6, n) or (0, 6, n)
+        Out: the state at every grid point, if not empty.
+    """
+    half, sixth = 0.5 * dt, dt / 6.0
+    noisy = noise.shape[0] > 0
+    record = states.shape[0] > 0
+    for i in range(mass.shape[0]):
+        m, iz = mass[i], inertia[i]
+        x, y, psi, u, v, r = y0[0], y0[1], y0[2], y0[3], y0[4], y0[5]
+        w = worst[i]
+        acc = 0.0
+        for step in range(n_steps + 1):
+            if step:
+                j = 2 * (step - 1)
+                a1, a2, a3, a4, a5, a6 = _rhs(ref, j, x, y, psi, u, v, r, m, iz, k)
+                b1, b2, b3, b4, b5, b6 = _rhs(
+                    ref,
+                    j + 1,
+                    x + half * a1,
+                    y + half * a2,
+                    psi + half * a3,
+                    u + half * a4,
+                    v + half * a5,
+                    r + half * a6,
+                    m,
+                    iz,
+                    k,
+                )
+                c1, c2, c3, c4, c5, c6 = _rhs(
+                    ref,
+                    j + 1,
+                    x + half * b1,
+                    y + half * b2,
+                    psi + half * b3,
+                    u + half * b4,
+                    v + half * b5,
+                    r + half * b6,
+                    m,
+                    iz,
+                    k,
+                )
+                d1, d2, d3, d4, d5, d6 = _rhs(
+                    ref,
+                    j + 2,
+                    x + dt * c1,
+                    y + dt * c2,
+                    psi + dt * c3,
+                    u + dt * c4,
+                    v + dt * c5,
+                    r + dt * c6,
+                    m,
+                    iz,
+                    k,
+                )
+                # rk4_batch's in-place order: k1 + 2 (k2 + k3) + k4, then * h/6.
+                x += (a1 + (b1 + c1) * 2.0 + d1) * sixth
+                y += (a2 + (b2 + c2) * 2.0 + d2) * sixth
+                psi += (a3 + (b3 + c3) * 2.0 + d3) * sixth
+                u += (a4 + (b4 + c4) * 2.0 + d4) * sixth
+                v += (a5 + (b5 + c5) * 2.0 + d5) * sixth
+                r += (a6 + (b6 + c6) * 2.0 + d6) * sixth
+            if record:
+                states[step, 0, i], states[step, 1, i], states[step, 2, i] = x, y, psi
+                states[step, 3, i], states[step, 4, i], states[step, 5, i] = u, v, r
+            ex, ey = ref[0, 2 * step] - x, ref[1, 2 * step] - y
+            e2 = ex * ex + ey * ey
+            if e2 > w or e2 != e2:  # np.maximum: NaN wins and stays
+                w = e2
+            if noisy:
+                ex = ref[0, 2 * step] - (x + noise[step, 0, i])
+                ey = ref[1, 2 * step] - (y + noise[step, 1, i])
+            if step:
+                acc += ex * ex + ey * ey
+                if step % per_window == 0:
+                    sums[step // per_window - 1, i] += acc
+                    acc = 0.0
+        worst[i] = w

@@ -1,0 +1,179 @@
+"""The compiled closed loop against the NumPy batch it replaces."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sklearn_qann.robot import (
+    Arc,
+    CarLikeRobotSimulator,
+    Line,
+    Path,
+    PDController,
+    RobotParams,
+    _simulator,
+    default_path,
+    simulate,
+)
+from sklearn_qann.robot._closed_loop import loop_constants
+
+SHORT = Path([Line(1.0), Arc(0.8, np.pi / 2, speed=1.5), Line(1.0)], speed=1.0)
+ROBOTS = np.column_stack(
+    [
+        np.random.default_rng(0).uniform(5, 20, 12),
+        np.random.default_rng(1).uniform(0.1, 0.25, 12),
+    ]
+)
+
+
+def _numpy_trig_is_libm():
+    """Whether NumPy's float64 sin and cos are the libm ones numba calls."""
+    x = np.random.default_rng(2).uniform(-8.0, 8.0, 20000)
+    return np.array_equal(np.sin(x), [math.sin(v) for v in x]) and np.array_equal(
+        np.cos(x), [math.cos(v) for v in x]
+    )
+
+
+def assert_same(compiled, numpy):
+    # The same operations in the same order: equal bits when the
+    # transcendentals are the same routines, rounding apart otherwise.
+    if _numpy_trig_is_libm():
+        np.testing.assert_array_equal(compiled, numpy)
+    else:  # pragma: no cover - depends on the NumPy build
+        np.testing.assert_allclose(compiled, numpy, rtol=1e-9, atol=1e-12)
+
+
+def _both_routes(monkeypatch, run):
+    calls = []
+    real = _simulator.closed_loop
+
+    def spy(*args):
+        calls.append(args[0].shape[0])
+        return real(*args)
+
+    monkeypatch.setattr(_simulator, "closed_loop", spy)
+    compiled = run()
+    assert calls, "the compiled loop did not run"
+    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
+    n_calls = len(calls)
+    numpy = run()
+    assert len(calls) == n_calls, "the NumPy reference ran the compiled loop"
+    return compiled, numpy
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {},
+        {"noise_std": 0.01, "random_state": 3},
+        {"cumulative": True, "n_checkpoints": 7},
+        {"dt": 0.02, "path": SHORT},
+        {"chunk_size": 5},
+        {
+            "params": RobotParams(
+                viscous_surge=3.0, cornering_front=80.0, speed_eps=0.2
+            ),
+            "controller": PDController(k_yaw_rate=0.1, kd_along=30.0),
+        },
+    ],
+    ids=["default", "noise", "cumulative", "dt-path", "chunks", "params-gains"],
+)
+def test_transform_features_equal_numpy_batch(monkeypatch, kw):
+    sim = CarLikeRobotSimulator(**kw)
+    compiled, numpy = _both_routes(
+        monkeypatch, lambda: sim.fit(ROBOTS).transform(ROBOTS)
+    )
+    assert compiled.shape == (len(ROBOTS), sim.n_checkpoints)
+    assert_same(compiled, numpy)
+
+
+def test_simulate_trajectories_equal_numpy_batch(monkeypatch):
+    def run():
+        res = simulate(
+            ROBOTS[:4, 0], ROBOTS[:4, 1], path=SHORT, noise_std=0.005, random_state=0
+        )
+        return np.concatenate(
+            [
+                res.pose.ravel(),
+                res.velocity.ravel(),
+                res.control.ravel(),
+                res.features.ravel(),
+            ]
+        )
+
+    compiled, numpy = _both_routes(monkeypatch, run)
+    assert_same(compiled, numpy)
+
+
+def test_simulate_and_transform_agree_exactly():
+    # Both run the compiled loop: equal bits on every machine.
+    res = simulate(ROBOTS[:, 0], ROBOTS[:, 1], path=SHORT)
+    np.testing.assert_array_equal(
+        res.features, CarLikeRobotSimulator(path=SHORT).transform(ROBOTS)
+    )
+
+
+def _worst(mass, inertia, path, dt):
+    """The largest squared error per robot, on the route ``_COMPILED_LOOP`` picks."""
+    tables = _simulator._reference_tables(path, dt, 4)
+    params, ctrl = RobotParams(), PDController()
+    if _simulator._runs_compiled(ctrl):
+        per_window = tables[0] // 4
+        return _simulator._integrate_compiled(
+            mass, inertia, tables, params, ctrl, dt, per_window, None, False
+        )[1]
+    windows = _simulator._ErrorWindows(*tables, 4, len(mass), None)
+    observe = lambda k, y: windows.add(k, y[0], y[1])  # noqa: E731
+    _simulator._integrate(mass, inertia, tables, params, ctrl, dt, observe)
+    return windows.worst
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.1])
+def test_lost_robots_are_the_same_on_both_routes(monkeypatch, dt):
+    # Row 1 cannot follow the path, row 2's NaN mass (past validation) makes
+    # its state NaN, which must win the running maximum as np.maximum does;
+    # at dt = 0.1 s RK4 is unstable for all and the states overflow.
+    mass, inertia = np.array([10.0, 2000.0, np.nan]), np.array([0.2, 0.2, 0.15])
+    path = default_path()
+    compiled = _worst(mass, inertia, path, dt)
+    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
+    numpy = _worst(mass, inertia, path, dt)
+    assert np.isnan(compiled[2]) and np.isnan(numpy[2])
+    assert_same(compiled, numpy)
+    assert compiled[1] > 1.0  # lost: more than 1 m off the path
+    if dt == 0.1:
+        assert compiled[0] > 1e80
+        monkeypatch.setattr(_simulator, "_COMPILED_LOOP", True)
+        with pytest.raises(ValueError, match=r"row\(s\) \[0, 1\] lost the path"):
+            CarLikeRobotSimulator(dt=dt, n_checkpoints=4).transform(
+                np.column_stack([mass[:2], inertia[:2]])
+            )
+
+
+class _Bolder(PDController):
+    """A subclass whose law differs: the compiled loop must not run it."""
+
+    def __call__(self, ref, state, params, trig=None):
+        control = super().__call__(ref, state, params, trig)
+        control[0] *= 1.5
+        return control
+
+
+def test_other_control_laws_take_the_numpy_batch(monkeypatch):
+    def refuse(*args):
+        raise AssertionError("the compiled loop ran a subclass's law")
+
+    monkeypatch.setattr(_simulator, "closed_loop", refuse)
+    bold = CarLikeRobotSimulator(path=SHORT, controller=_Bolder()).transform(ROBOTS[:3])
+    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
+    plain = CarLikeRobotSimulator(path=SHORT).transform(ROBOTS[:3])
+    assert not np.allclose(bold, plain, rtol=1e-3)
+
+
+def test_loop_constants_layout():
+    params, ctrl = RobotParams(lf=0.25, speed_eps=0.1), PDController(k_cross=1.3)
+    k = loop_constants(params, ctrl)
+    assert k.dtype == np.float64 and k.shape == (16,)
+    assert k[9] == params.speed_eps**2 and k[10] == params.wheelbase
+    assert k[0] == 0.25 and k[13] == 1.3
