@@ -11,9 +11,14 @@ time per member-epoch of ``train_population`` (50 members, 300 epochs,
 (LLVM's default on AVX-512 CPUs and the package's), each with its own numba
 cache, so that the two are compared on the same state of the machine.
 
+``--growth`` prints instead how a population's cost per member-epoch
+grows with its members, samples and hidden units, beside MLPRegressor's
+shuffle-free full-batch epoch on the same samples and hidden units.
+
 Run::
 
     python benchmarks/bench_kernels.py [--compare-widths [--repeats 3]]
+    python benchmarks/bench_kernels.py --growth
 """
 
 import argparse
@@ -22,8 +27,11 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.neural_network import MLPRegressor
 
 from sklearn_qann.networks import _fused, _vector_width
 from sklearn_qann.networks._activations import get_activation
@@ -66,11 +74,13 @@ def row_pass_time(dtype, P=16, H=20, K=2, n=1000, scale=1.0):
     return (best_time(run) - copy) / P
 
 
-def population_time(dtype, n_threads, P=50, epochs=300):
+def population_time(dtype, n_threads, P=50, epochs=300, n=1000, H=20):
+    """Wall seconds per member-epoch actually run (members that stop early
+    stop counting)."""
     rng = np.random.default_rng(0)
-    X = rng.normal(size=(1000, 20)).astype(dtype)
+    X = rng.normal(size=(n, 20)).astype(dtype)
     Y = np.column_stack([np.sin(X[:, 0]), X[:, 1] * X[:, 2]]).astype(dtype)
-    net = Network((20, 20, 2), (get_activation("qrelu"), get_activation("qlinear")))
+    net = Network((20, H, 2), (get_activation("qrelu"), get_activation("qlinear")))
     inits = [init_params(net, np.random.RandomState(i), dtype) for i in range(P)]
     rates, alphas = list(np.geomspace(1e-4, 0.05, P)), [0.0] * P
     config = TrainConfig(
@@ -80,8 +90,58 @@ def population_time(dtype, n_threads, P=50, epochs=300):
     short = TrainConfig(solver="gd", learning_rate_init=0.01, max_iter=3)
     train_population(net, inits, X, Y, None, rates, alphas, short)  # compile
     start = time.perf_counter()
-    train_population(net, inits, X, Y, None, rates, alphas, config, n_threads=n_threads)
-    return (time.perf_counter() - start) / (P * epochs)
+    fits = train_population(
+        net, inits, X, Y, None, rates, alphas, config, n_threads=n_threads
+    )
+    elapsed = time.perf_counter() - start
+    return elapsed / sum(fit[2].n_iter for fit in fits)
+
+
+def mlp_epoch(n, H, epochs):
+    """MLPRegressor's shuffle-free full-batch epoch on the same shapes."""
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(n, 20))
+    Y = np.column_stack([np.sin(X[:, 0]), X[:, 1] * X[:, 2]])
+    best = np.inf
+    for _ in range(2):
+        mlp = MLPRegressor(
+            hidden_layer_sizes=(H,), solver="sgd", batch_size=n, momentum=0.0,
+            shuffle=False, learning_rate_init=0.005, max_iter=epochs, tol=0.0,
+            n_iter_no_change=10**9, random_state=0,
+        )  # fmt: skip
+        start = time.perf_counter()
+        mlp.fit(X, Y)
+        best = min(best, (time.perf_counter() - start) / mlp.n_iter_)
+    return best
+
+
+def growth():
+    """How a population's cost grows with members, samples and hidden units."""
+    warnings.simplefilter("ignore", ConvergenceWarning)
+    print(
+        "growth: wall us per member-epoch of train_population on 2 threads "
+        "(QANN 20-H-2, 20 features), float64 / float32, and MLPRegressor's "
+        "epoch on the same n and H (us) in the same run"
+    )
+    print(f"{'members':>8} {'samples':>8} {'hidden':>7} {'float64':>9} {'float32':>9} "
+          f"{'MLP':>8} {'f64/MLP':>8} {'f32/MLP':>8}")  # fmt: skip
+    sweeps = [(P, 1000, 20) for P in (1, 10, 25, 50, 100)]
+    sweeps += [(50, n, 20) for n in (250, 4000, 16000)]
+    sweeps += [(50, 1000, H) for H in (10, 40, 80)]
+    baselines = {}
+    for P, n, H in sweeps:
+        # about 15 million multiply-adds of the first layer per measurement
+        epochs = int(np.clip(15e6 / (P * n * H), 5, 2000))
+        f64, f32, base = np.inf, np.inf, baselines.get((n, H), np.inf)
+        for _ in range(2):  # interleaved, best of two
+            f64 = min(f64, population_time(np.float64, 2, P, epochs, n, H))
+            f32 = min(f32, population_time(np.float32, 2, P, epochs, n, H))
+            base = min(base, mlp_epoch(n, H, int(np.clip(3e6 / (n * H), 5, 300))))
+        baselines[(n, H)] = base  # the best over every row of these shapes
+        print(
+            f"{P:>8} {n:>8} {H:>7} {f64 * 1e6:>9.1f} {f32 * 1e6:>9.1f} "
+            f"{base * 1e6:>8.1f} {f64 / base:>8.3f} {f32 / base:>8.3f}"
+        )
 
 
 def measure(label):
@@ -102,7 +162,11 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--compare-widths", action="store_true")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--growth", action="store_true")
     args = parser.parse_args(argv)
+    if args.growth:
+        growth()
+        return 0
     if not args.compare_widths:
         measure(f"{_vector_width.VECTOR_BITS}-bit")
         return 0
