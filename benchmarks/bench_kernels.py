@@ -11,7 +11,9 @@ time per member-epoch of ``train_population`` (50 members, 300 epochs,
 (LLVM's default on AVX-512 CPUs and the package's), each with its own numba
 cache, so that the two are compared on the same state of the machine.
 
-``--growth`` prints instead how a population's cost per member-epoch
+``--bounds`` prints instead the two wide products and the hidden
+activation alone, per member on one core, against the whole member-epoch:
+a floor under the member-epoch. ``--growth`` prints instead how a population's cost per member-epoch
 grows with its members, samples and hidden units, beside MLPRegressor's
 shuffle-free full-batch epoch on the same samples and hidden units.
 
@@ -19,6 +21,7 @@ Run::
 
     python benchmarks/bench_kernels.py [--compare-widths [--repeats 3]]
     python benchmarks/bench_kernels.py --growth
+    python benchmarks/bench_kernels.py --bounds
 """
 
 import argparse
@@ -30,14 +33,18 @@ import time
 import warnings
 
 import numpy as np
+from numba import njit
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.neural_network import MLPRegressor
+from threadpoolctl import threadpool_limits
 
 from sklearn_qann.networks import _fused, _vector_width
 from sklearn_qann.networks._activations import get_activation
+from sklearn_qann.networks._denormals import flush_subnormals, restore_subnormals
 from sklearn_qann.networks._network import Network, init_params
 from sklearn_qann.networks._population import train_population
 from sklearn_qann.networks._solvers import TrainConfig
+from sklearn_qann.networks._vector_width import prefer_vector_width
 
 
 def best_time(func, reps=100, rounds=5):
@@ -115,6 +122,59 @@ def mlp_epoch(n, H, epochs):
     return best
 
 
+@njit(**_fused._OPTIONS)
+def _activations(Z, A, D, code, c, bias, bits):
+    prefer_vector_width()
+    mxcsr = flush_subnormals()
+    for h in range(Z.shape[0]):
+        _fused.activate(code, Z[h], A[h], D[h], c, bias, bits)
+    restore_subnormals(mxcsr)
+
+
+def _floor_parts(dtype, P, H, F, n):
+    """Per member on one core: ``X @ W1``, ``delta.T @ X``, qrelu and slope."""
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(n, F)).astype(dtype)
+    W1 = rng.normal(size=(P * H, F)).astype(dtype)
+    Zt = W1 @ X.T
+    A, D = np.empty_like(Zt), np.empty_like(Zt)
+    c, bias, bits = _fused.kernel_constants(dtype)
+    code = _fused.CODES["qrelu"]
+    with threadpool_limits(1):
+        forward = best_time(lambda: W1 @ X.T, reps=20) / P
+        backward = best_time(lambda: Zt @ X, reps=20) / P
+        act = best_time(
+            lambda: _activations(Zt, A, D, code, c, bias, bits), reps=20
+        ) / P  # fmt: skip
+    return forward, backward, act
+
+
+def bounds(P=16, H=20, F=20, n=1000):
+    """Two parts of a member-epoch alone on one core, against the whole.
+
+    The two wide products (BLAS, held to one thread) and the hidden
+    activation with its slope (qrelu) are work that every member-epoch
+    does; their sum is a floor under the member-epoch that no rearranging of
+    the rest (output layer, backward pass, update) can go below.
+    """
+    print(
+        f"bounds: per member of {P}, one core (20-{H}-2 QANN, {n} samples, "
+        "best of 5 x 20)"
+    )
+    for dtype in (np.float32, np.float64):
+        forward, backward, act = _floor_parts(dtype, P, H, F, n)
+        epoch = population_time(dtype, 1, P=P, epochs=300)
+        floor = forward + backward + act
+        print(
+            f"  {np.dtype(dtype).name}: X @ W1 {forward * 1e6:5.1f} us, "
+            f"delta.T @ X {backward * 1e6:5.1f} us, qrelu and slope "
+            f"{act * 1e6:5.1f} us ({act / (H * n) * 1e9:.2f} ns an element): "
+            f"floor {floor * 1e6:5.1f} us; the member-epoch "
+            f"{epoch * 1e6:5.1f} us ({floor / epoch:.0%} of it); on two cores "
+            f"the floor is {floor / 2 * 1e6:.1f} us"
+        )
+
+
 def growth():
     """How a population's cost grows with members, samples and hidden units."""
     warnings.simplefilter("ignore", ConvergenceWarning)
@@ -163,9 +223,13 @@ def main(argv=None):
     parser.add_argument("--compare-widths", action="store_true")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--growth", action="store_true")
+    parser.add_argument("--bounds", action="store_true")
     args = parser.parse_args(argv)
-    if args.growth:
-        growth()
+    if args.growth or args.bounds:
+        if args.bounds:
+            bounds()
+        if args.growth:
+            growth()
         return 0
     if not args.compare_widths:
         measure(f"{_vector_width.VECTOR_BITS}-bit")
