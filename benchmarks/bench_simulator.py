@@ -11,8 +11,8 @@ Run from the repository root::
 The speed section simulates 1000 robots of the default scenario (mass
 U[5, 20] kg, inertia U[0.1, 0.25] kg m^2) with ``CarLikeRobotSimulator``
 (best of ``--repeats``), its compiled closed loop (the default) and the NumPy
-batch alternately, and checks that their features agree; then a per-robot ``scipy.integrate.solve_ivp`` loop
-on the same closed loop for ``--ivp-robots`` robots, extrapolated linearly to
+batch alternately, and checks that their features agree; then a per-robot
+``scipy.integrate.solve_ivp`` loop on the same closed loop for ``--ivp-robots`` robots, extrapolated linearly to
 1000 robots.  Times with ``time.perf_counter``.
 """
 
@@ -84,16 +84,12 @@ def speed(repeats, n_ivp):
     X = robots(1000)
     sim = CarLikeRobotSimulator()
     sim.transform(X[:10])  # warm-up (path construction, compilation or cache load)
-    times = {True: [], False: []}
+    times, features = {True: [], False: []}, {}
     for _ in range(repeats):  # alternated, so both see the same machine
         for compiled in (True, False):
-            F_route, elapsed = _transform(sim, X, compiled)
+            features[compiled], elapsed = _transform(sim, X, compiled)
             times[compiled].append(elapsed)
-            if compiled:
-                F = F_route
-            else:
-                F_numpy = F_route
-    best, best_numpy = min(times[True]), min(times[False])
+    (F, F_numpy), best, best_numpy = features.values(), *map(min, times.values())
     for name, key in (("compiled loop (default)", True), ("NumPy batch", False)):
         print(
             f"batch RK4, {name}, 1000 robots, dt=0.01 s: best {min(times[key]):.3f} s "
