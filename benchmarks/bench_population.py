@@ -1,22 +1,21 @@
-"""Issue 9's performance targets, each as a ratio to a baseline of the same run.
+"""The networks' and the search's speed, each as a ratio to a baseline of the same run.
 
 1. Single fit: time per full-batch ``gd`` epoch of QANN and CANN (float64 and
    float32) against ``MLPRegressor(hidden_layer_sizes=(20,), solver="sgd",
    batch_size=1000, momentum=0, shuffle=False, tol=0)`` on 1000 x 20
-   standardised data (target: at most 0.5x).
+   standardised data.
 2. Swarm step: one ``PSOSearchCV`` step of 50 QANN candidates x 300 epochs on
    one 1000 / 100 hold-out split, ``n_jobs=-1``, with the population path
    (float64 and ``dtype="float32"``) and one candidate at a time, against
-   50 x 300 MLPRegressor epochs (target: at most 0.1x).
+   50 x 300 MLPRegressor epochs.
 3. Paper scale: the paper's search for one network (50 x 100 x 5000 epochs)
    extrapolated from scaled-down runs with ``tol=0`` (every candidate runs
    all its epochs, an upper bound): ``--iterations`` steps of ``--epochs``
    epochs and of a third as many give a step's fixed cost ``a`` (cloning,
    validation, scoring, the swarm) and its cost per epoch ``b``, and the
    paper's search costs ``100 * (a + 5000 b)``; ``--full`` runs the real
-   search instead (target: 20 min).
-4. Memory: peak resident memory of the process after the searches (target:
-   at most 2 GB).
+   search instead.
+4. Memory: peak resident memory of the process after the searches.
 
 ``--standardised`` adds the study's other searches, those of its
 standardised protocol: one real swarm step of 50 L-BFGS candidates (the

@@ -7,7 +7,7 @@ Mobile Car-Like Robots", *Mathematics* 13, 2856.
 
 import sys as _sys
 
-from . import networks, robot, search, study
+from . import identify, networks, robot, search, study
 from .networks import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor, activations
 from .robot import (
     CarLikeRobotSimulator,
@@ -45,6 +45,7 @@ __all__ = [
     "QANNRegressor",
     "Real",
     "activations",
+    "identify",
     "identify_least_squares",
     "make_identification_pipeline",
     "make_paper_splits",

@@ -19,6 +19,7 @@ PUBLIC_MODULES = [
     "sklearn_qann.networks",
     "sklearn_qann.search",
     "sklearn_qann.robot",
+    "sklearn_qann.identify",
     "sklearn_qann.study",
     "sklearn_qann.activations",
     "sklearn_qann.pso",

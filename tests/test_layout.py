@@ -1,4 +1,5 @@
-"""The package's shape: three independent wings, the study joining them."""
+"""The package's shape: three independent wings, the study and the identifier
+joining them."""
 
 import ast
 import importlib
@@ -33,7 +34,7 @@ def imported_modules(path):
 @pytest.mark.parametrize("wing", WINGS)
 def test_wings_never_import_each_other(wing):
     others = [f"sklearn_qann.{w}" for w in WINGS if w != wing]
-    others += ["sklearn_qann.study"]
+    others += ["sklearn_qann.study", "sklearn_qann.identify"]
     files = sorted((PACKAGE / wing).rglob("*.py"))
     assert files
     for path in files:
@@ -44,8 +45,16 @@ def test_wings_never_import_each_other(wing):
             assert not any(module.startswith(o) for o in others)
 
 
+def test_the_identifier_never_imports_the_study():
+    files = sorted((PACKAGE / "identify").rglob("*.py"))
+    assert files
+    for path in files:
+        for module in imported_modules(path):
+            assert not module.startswith("sklearn_qann.study"), (path, module)
+
+
 def test_each_part_is_a_subpackage_of_private_modules():
-    for part in (*WINGS, "study"):
+    for part in (*WINGS, "identify", "study"):
         modules = {p.stem for p in (PACKAGE / part).glob("*.py")} - {"__init__"}
         public = {m for m in modules if not m.startswith("_")}
         # Public submodules only where a module is itself the API.
@@ -89,7 +98,7 @@ def test_no_public_name_lost():
     assert minimize is sklearn_qann.search.pso.minimize
 
 
-@pytest.mark.parametrize("part", [*WINGS, "study"])
+@pytest.mark.parametrize("part", [*WINGS, "identify", "study"])
 def test_subpackage_names_are_re_exported_at_the_top(part):
     module = importlib.import_module(f"sklearn_qann.{part}")
     assert module.__all__
@@ -98,13 +107,13 @@ def test_subpackage_names_are_re_exported_at_the_top(part):
         # The study keeps its helpers in its own namespace; its two entry
         # points are at the top.
         names = ["make_identification_pipeline", "run_study"]
-    elif part == "robot":
-        names = []  # robot keeps its own namespace
+    elif part in ("robot", "identify"):
+        names = []  # robot and identify keep their own namespaces
     for name in names:
         assert getattr(sklearn_qann, name) is getattr(module, name), name
 
 
 def test_tests_mirror_the_package():
     tests = Path(__file__).parent
-    for part in (*WINGS, "study"):
+    for part in (*WINGS, "identify", "study"):
         assert list((tests / part).glob("test_*.py")), part

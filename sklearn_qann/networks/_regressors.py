@@ -12,7 +12,7 @@ from sklearn.base import BaseEstimator, RegressorMixin, _fit_context, clone
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.model_selection import train_test_split
 from sklearn.utils import check_random_state
-from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils._param_validation import Interval, Options, StrOptions
 from sklearn.utils.metaestimators import available_if
 from sklearn.utils.validation import (
     _check_sample_weight,
@@ -29,6 +29,7 @@ from ._solvers import (
     TrainHistory,
     diagnose_collapse,
     make_optimizer,
+    patience_of,
     run_first_order,
     run_lbfgs,
 )
@@ -84,7 +85,10 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         "beta_1": [Interval(Real, 0, 1, closed="left")],
         "beta_2": [Interval(Real, 0, 1, closed="left")],
         "epsilon": [Interval(Real, 0, None, closed="neither")],
-        "n_iter_no_change": [Interval(Integral, 1, None, closed="left")],
+        "n_iter_no_change": [
+            Interval(Integral, 1, None, closed="left"),
+            Options(Real, {np.inf}),
+        ],
         "max_fun": [Interval(Integral, 1, None, closed="left")],
         "dtype": [StrOptions({"float32", "float64"}), None],
         "engine": [StrOptions({"auto", "fused", "numpy"})],
@@ -232,7 +236,7 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
             batch_size=batch_size,
             shuffle=bool(self.shuffle),
             tol=float(self.tol),
-            n_iter_no_change=int(self.n_iter_no_change),
+            n_iter_no_change=patience_of(self.n_iter_no_change),
             momentum=float(self.momentum),
             nesterovs_momentum=bool(self.nesterovs_momentum),
             beta_1=float(self.beta_1),
@@ -745,8 +749,12 @@ _PARAMS_DOC = """
         Adam's moment decay rates.
     epsilon : float, default=1e-8
         Adam's numerical-stability term.
-    n_iter_no_change : int, default=10
-        Epochs without improvement before stopping.
+    n_iter_no_change : int or np.inf, default=10
+        Epochs without improvement before stopping. ``np.inf`` switches the
+        stopping rule off (every solver, early stopping included), as in
+        MLPRegressor: training then runs ``max_iter`` epochs unless it
+        diverges (or, with 'lbfgs', L-BFGS-B's own floors or ``max_fun``
+        end it).
     max_fun : int, default=15000
         Maximum loss evaluations of 'lbfgs'.
     dtype : {{'float32', 'float64'}} or None, default=None

@@ -162,6 +162,23 @@ def make_optimizer(solver, params, config):
 # --------------------------------------------------------------------------- #
 
 
+#: The patience that stands for ``n_iter_no_change=np.inf``: a count of epochs
+#: without improvement that no run reaches, so the stopping rule never fires
+#: (an int, as the compiled population loops take it).
+NO_STOPPING_RULE = int(np.iinfo(np.int64).max)
+
+
+def patience_of(n_iter_no_change):
+    """``TrainConfig.n_iter_no_change`` for an estimator's ``n_iter_no_change``.
+
+    An int stays itself; ``np.inf`` (MLPRegressor's "never stop on the loss")
+    becomes :data:`NO_STOPPING_RULE`.
+    """
+    if n_iter_no_change == np.inf:
+        return NO_STOPPING_RULE
+    return int(n_iter_no_change)
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Everything a training run reads; built once by the estimator."""
@@ -173,7 +190,7 @@ class TrainConfig:
     batch_size: int | None = None  # None: full batch
     shuffle: bool = True
     tol: float = 1e-4
-    n_iter_no_change: int = 10
+    n_iter_no_change: int = 10  # NO_STOPPING_RULE for np.inf
     momentum: float = 0.9
     nesterovs_momentum: bool = True
     beta_1: float = 0.9

@@ -7,8 +7,11 @@ profile of the tracking error is the feature vector of a robot.
 
 from ._controller import PDController
 from ._datasets import make_paper_splits, make_robot_dataset
-from ._identification import identify_least_squares
+from ._features import feature_names
+from ._identification import identify_least_squares, least_squares_from_log
+from ._logs import LogError, read_log, write_log
 from ._params import RobotParams
+from ._profile import log_from_simulation, log_profiles, tracking_error_profile
 from ._simulator import CarLikeRobotSimulator, SimulationResult, simulate
 from ._trajectories import Arc, FigureEight, LaneChange, Line, Path, default_path
 
@@ -18,13 +21,21 @@ __all__ = [
     "FigureEight",
     "LaneChange",
     "Line",
+    "LogError",
     "PDController",
     "Path",
     "RobotParams",
     "SimulationResult",
     "default_path",
+    "feature_names",
     "identify_least_squares",
+    "least_squares_from_log",
+    "log_from_simulation",
+    "log_profiles",
     "make_paper_splits",
     "make_robot_dataset",
+    "read_log",
     "simulate",
+    "tracking_error_profile",
+    "write_log",
 ]

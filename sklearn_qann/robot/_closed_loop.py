@@ -15,6 +15,13 @@ same correctly rounded or libm routines NumPy calls for float64.  So the
 features are the NumPy path's bit for bit where NumPy's float64 ``sin`` and
 ``cos`` are libm's (``tests/robot/test_closed_loop.py`` checks both the
 premise and the features); elsewhere they agree to rounding.
+
+Every constant is per robot (a row of :func:`loop_constants`, from the
+simulator's :class:`~sklearn_qann.robot._params.RobotTable`), and so is the
+initial state.  The state always has the 8 rows of the lagged model; a robot
+without lag passes its command through, as the NumPy batch does, and a robot
+without friction limit (``tyre_friction = inf``) keeps its linear tyre
+forces: both are a branch per stage, taken the same way all along.
 """
 
 import math
@@ -22,9 +29,11 @@ import math
 import numpy as np
 from numba import njit
 
+from ._dynamics import axle_force_limits
+
 __all__ = ["closed_loop", "loop_constants"]
 
-# Layout of the constants vector (plant, actuator limits, gains).
+# Layout of a robot's row of constants (plant, actuators, gains).
 (
     _LF,
     _LR,
@@ -42,37 +51,59 @@ __all__ = ["closed_loop", "loop_constants"]
     _KN,
     _KPSI,
     _KR,
-) = range(16)
+    _TAUF,
+    _TAUD,
+    _LIMF,
+    _LIMR,
+) = range(20)
+N_CONSTANTS = 20
 
 
-def loop_constants(params, controller):
-    """The float64 vector the compiled loop reads its constants from.
+def loop_constants(table, controller):
+    """The float64 matrix, one row per robot, the compiled loop reads.
 
-    Every product the NumPy path forms of two Python floats
-    (``params.speed_eps ** 2``, ``params.wheelbase``) is formed here the same
-    way, so that it rounds the same.
+    The derived values (``speed_eps ** 2``, ``wheelbase``, the axles'
+    friction limits) are the table's and :func:`axle_force_limits`'s, the
+    very values the NumPy path uses, so that they round the same.
+
+    Parameters
+    ----------
+    table : RobotTable
+        The robots' constants.
+    controller : PDController
+        The shared gains.
+
+    Returns
+    -------
+    k : ndarray of shape (n_robots, 20)
     """
-    return np.array(
-        [
-            params.lf,
-            params.lr,
-            params.cornering_front,
-            params.cornering_rear,
-            params.viscous_surge,
-            params.viscous_sway,
-            params.viscous_yaw,
-            params.max_drive_force,
-            params.max_steer,
-            params.speed_eps**2,
-            params.wheelbase,
-            controller.kp_along,
-            controller.kd_along,
-            controller.k_cross,
-            controller.k_heading,
-            controller.k_yaw_rate,
-        ],
-        dtype=np.float64,
-    )
+    limit_f, limit_r = axle_force_limits(table.mass, table)
+    k = np.empty((table.n, N_CONSTANTS))
+    columns = {
+        _LF: table.lf,
+        _LR: table.lr,
+        _CF: table.cornering_front,
+        _CR: table.cornering_rear,
+        _CU: table.viscous_surge,
+        _CV: table.viscous_sway,
+        _CRZ: table.viscous_yaw,
+        _FMAX: table.max_drive_force,
+        _DMAX: table.max_steer,
+        _EPS2: table.speed_eps_sq,
+        _WHEELBASE: table.wheelbase,
+        _KP: controller.kp_along,
+        _KD: controller.kd_along,
+        _KN: controller.k_cross,
+        _KPSI: controller.k_heading,
+        _KR: controller.k_yaw_rate,
+        _TAUF: table.drive_lag,
+        _TAUD: table.steer_lag,
+        _LIMF: limit_f,
+        _LIMR: limit_r,
+    }
+    for j, values in columns.items():
+        k[:, j] = values
+    return k
 
 
 _OPTIONS = dict(error_model="numpy", nogil=True, cache=True)
@@ -87,7 +118,7 @@ def _saturate(x, limit):
 
 
 @njit(inline="always", **_OPTIONS)
-def _rhs(ref, j, x, y, psi, u, v, r, m, iz, k):
+def _rhs(ref, j, x, y, psi, u, v, r, fa, da, m, iz, k):
     """One stage: PDController.__call__ then plant_rhs, in their order."""
     xd, yd, cd, sd = ref[0, j], ref[1, j], ref[2, j], ref[3, j]
     vd, kd, rd = ref[4, j], ref[5, j], ref[6, j]
@@ -103,11 +134,25 @@ def _rhs(ref, j, x, y, psi, u, v, r, m, iz, k):
     delta = k[_WHEELBASE] * kd + k[_KN] * e_n + k[_KPSI] * e_psi + k[_KR] * (rd - r)
     force = _saturate(force, k[_FMAX])
     delta = _saturate(delta, k[_DMAX])
+    # actuator_output and the actuators' rows of plant_rhs
+    dfa = dda = 0.0
+    if k[_TAUF] > 0.0:
+        dfa = (force - fa) / k[_TAUF]
+        force = fa
+    if k[_TAUD] > 0.0:
+        dda = (delta - da) / k[_TAUD]
+        delta = da
     # body_forces
     a, b = k[_LF], k[_LR]
     inv_u = 1.0 / np.sqrt(u * u + k[_EPS2])
     fyf = k[_CF] * (delta - (v + a * r) * inv_u)
     fyr = k[_CR] * ((b * r - v) * inv_u)
+    if k[_LIMF] != math.inf:  # friction_limit
+        z = fyf / k[_LIMF]
+        fyf = fyf / np.sqrt(1.0 + z * z)
+    if k[_LIMR] != math.inf:
+        z = fyr / k[_LIMR]
+        fyr = fyr / np.sqrt(1.0 + z * z)
     fyf_c = fyf * math.cos(delta)
     fx = force - fyf * math.sin(delta)
     fy = fyf_c + fyr
@@ -120,6 +165,8 @@ def _rhs(ref, j, x, y, psi, u, v, r, m, iz, k):
         (fx - k[_CU] * u) / m + r * v,
         (fy - k[_CV] * v) / m - r * u,
         (mz - k[_CRZ] * r) / iz,
+        dfa,
+        dda,
     )
 
 
@@ -135,9 +182,9 @@ def closed_loop(
     ref : float64 array of shape (7, 2 * n_steps + 1)
         ``X, Y, cos psi, sin psi, speed, curvature, yaw rate`` of the path at
         the half steps.
-    y0 : float64 array of shape (6,)
-        The initial state, shared by all robots.
-    k : float64 array
+    y0 : float64 array of shape (n, 8)
+        Each robot's initial state, the actuators' outputs last.
+    k : float64 array of shape (n, 20)
         :func:`loop_constants`.
     dt : float
     n_steps, per_window : int
@@ -147,22 +194,25 @@ def closed_loop(
         Out: sums of the squared measured error per window.
     worst : float64 array of shape (n,), zeros
         Out: largest true squared error, NaN once the state is not finite.
-    states : float64 array of shape (n_steps + 1, 6, n) or (0, 6, n)
+    states : float64 array of shape (n_steps + 1, 8, n) or (0, 8, n)
         Out: the state at every grid point, if not empty.
     """
     half, sixth = 0.5 * dt, dt / 6.0
     noisy = noise.shape[0] > 0
     record = states.shape[0] > 0
     for i in range(mass.shape[0]):
-        m, iz = mass[i], inertia[i]
-        x, y, psi, u, v, r = y0[0], y0[1], y0[2], y0[3], y0[4], y0[5]
+        m, iz, ki = mass[i], inertia[i], k[i]
+        x, y, psi, u, v, r = y0[i, 0], y0[i, 1], y0[i, 2], y0[i, 3], y0[i, 4], y0[i, 5]
+        fa, da = y0[i, 6], y0[i, 7]
         w = worst[i]
         acc = 0.0
         for step in range(n_steps + 1):
             if step:
                 j = 2 * (step - 1)
-                a1, a2, a3, a4, a5, a6 = _rhs(ref, j, x, y, psi, u, v, r, m, iz, k)
-                b1, b2, b3, b4, b5, b6 = _rhs(
+                a1, a2, a3, a4, a5, a6, a7, a8 = _rhs(
+                    ref, j, x, y, psi, u, v, r, fa, da, m, iz, ki
+                )
+                b1, b2, b3, b4, b5, b6, b7, b8 = _rhs(
                     ref,
                     j + 1,
                     x + half * a1,
@@ -171,11 +221,13 @@ def closed_loop(
                     u + half * a4,
                     v + half * a5,
                     r + half * a6,
+                    fa + half * a7,
+                    da + half * a8,
                     m,
                     iz,
-                    k,
+                    ki,
                 )
-                c1, c2, c3, c4, c5, c6 = _rhs(
+                c1, c2, c3, c4, c5, c6, c7, c8 = _rhs(
                     ref,
                     j + 1,
                     x + half * b1,
@@ -184,11 +236,13 @@ def closed_loop(
                     u + half * b4,
                     v + half * b5,
                     r + half * b6,
+                    fa + half * b7,
+                    da + half * b8,
                     m,
                     iz,
-                    k,
+                    ki,
                 )
-                d1, d2, d3, d4, d5, d6 = _rhs(
+                d1, d2, d3, d4, d5, d6, d7, d8 = _rhs(
                     ref,
                     j + 2,
                     x + dt * c1,
@@ -197,9 +251,11 @@ def closed_loop(
                     u + dt * c4,
                     v + dt * c5,
                     r + dt * c6,
+                    fa + dt * c7,
+                    da + dt * c8,
                     m,
                     iz,
-                    k,
+                    ki,
                 )
                 # rk4_batch's in-place order: k1 + 2 (k2 + k3) + k4, then * h/6.
                 x += (a1 + (b1 + c1) * 2.0 + d1) * sixth
@@ -208,9 +264,12 @@ def closed_loop(
                 u += (a4 + (b4 + c4) * 2.0 + d4) * sixth
                 v += (a5 + (b5 + c5) * 2.0 + d5) * sixth
                 r += (a6 + (b6 + c6) * 2.0 + d6) * sixth
+                fa += (a7 + (b7 + c7) * 2.0 + d7) * sixth
+                da += (a8 + (b8 + c8) * 2.0 + d8) * sixth
             if record:
                 states[step, 0, i], states[step, 1, i], states[step, 2, i] = x, y, psi
                 states[step, 3, i], states[step, 4, i], states[step, 5, i] = u, v, r
+                states[step, 6, i], states[step, 7, i] = fa, da
             ex, ey = ref[0, 2 * step] - x, ref[1, 2 * step] - y
             e2 = ex * ex + ey * ey
             if e2 > w or e2 != e2:  # np.maximum: NaN wins and stays

@@ -22,6 +22,10 @@ the cross-track error, D through the heading and yaw-rate errors):
 Both commands pass a smooth saturation
 :math:`\mathrm{sat}(x) = x / (1 + (x/x_{max})^8)^{1/8}` (identity to 0.7 %
 below 70 % of the limit, :math:`C^\infty`, tends to :math:`\pm x_{max}`).
+These saturated commands act on the plant at once, or through the
+first-order actuator lags ``drive_lag`` and ``steer_lag`` of
+:class:`RobotParams` (:mod:`~sklearn_qann.robot._dynamics`); the law reads
+the plant's state only, never the actuators'.
 There is no acceleration or inertia feed-forward: the lag then grows
 monotonically with mass and inertia, which is what makes them identifiable
 from error magnitudes.
@@ -121,19 +125,24 @@ class PDController:
         ----------
         ref : sequence of 7 floats (or arrays broadcasting with the robots)
             ``(X_d, Y_d, cos psi_d, sin psi_d, v_d, kappa_d, r_d)``.
-        state : ndarray of shape (6, n_robots)
-        params : RobotParams
-            Shared constants (wheelbase, viscous surge, actuator limits).
+        state : ndarray of shape (6, n_robots) or (8, n_robots)
+            The plant state (rows 0-5; with actuator lags, rows 6-7 are the
+            actuators' outputs, which the law does not read).
+        params : RobotParams or RobotTable
+            Constants (wheelbase, viscous surge, actuator limits): shared, or
+            one value per robot (a table of arrays, broadcast over robots).
         trig : tuple of 2 ndarray, optional
             ``(cos psi, sin psi)`` of the state if already computed.
 
         Returns
         -------
         control : ndarray of shape (2, n_robots)
-            Drive force (N) and steering angle (rad).
+            Saturated drive force (N) and steering angle (rad) commands; an
+            actuator lag (``params.drive_lag``, ``steer_lag``) filters them
+            before they act on the plant.
         """
         xd, yd, cd, sd, vd, kd, rd = ref
-        x, y, psi, u, v, r = state
+        x, y, psi, u, v, r = state[:6]
         c, s = (np.cos(psi), np.sin(psi)) if trig is None else trig
         ex, ey = xd - x, yd - y
         vx, vy = u * c - v * s, u * s + v * c

@@ -16,93 +16,69 @@ samples :math:`k = 1..N` are cut into ``n_checkpoints`` equal windows
 
 The noise is measurement noise: it enters the features and logs, not the
 feedback loop, so the closed loop stays one deterministic smooth ODE.
+
+Rich features.  ``CarLikeRobotSimulator(features="rich")`` returns instead,
+per window, the mean and the RMS of the along-track, cross-track and heading
+errors of the measured pose (:mod:`~sklearn_qann.robot._features`; the
+heading measured with noise :math:`\sigma_\psi = \sqrt 2\,\sigma / L`,
+two markers on the axles, drawn as :func:`simulate` draws it).  They are
+computed from the recorded trajectories of blocks of robots by the code of
+the log route (:func:`tracking_error_profile`), so that a simulated log
+gives the transformer's features; on the step grid its window sums are
+:math:`h \sum_{k \in W_i}`, the means and RMS above up to rounding.
+
+Per-robot constants.  Every :class:`RobotParams` field may differ between
+robots (a column of the transformer's DataFrame, ``simulate(constants=...)``);
+the others are ``params``'s.  Both routes read them from one
+:class:`~sklearn_qann.robot._params.RobotTable`, so a robot's features are
+those of the robot simulated alone with its constants in ``params``, to the
+bit, in any batch, chunk or worker.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from numbers import Integral, Real
 
 import numpy as np
 from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
-from sklearn.utils import check_array, check_random_state
-from sklearn.utils._param_validation import Interval
+from sklearn.utils import check_array
+from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import _check_feature_names_in, validate_data
 
+from ._batch import (  # noqa: F401 - the helpers' historical home is here
+    _REF_KEYS,
+    CONSTANT_NAMES,
+    PARAM_NAMES,
+    _check_divergence,
+    _ErrorWindows,
+    _initial_state,
+    _initial_states,
+    _n_state,
+    _noise_entropy,
+    _reference_tables,
+    _robot_noise,
+    _rows,
+    check_columns,
+    check_constants,
+    check_lags,
+    check_table_values,
+    robot_table,
+)
 from ._closed_loop import closed_loop, loop_constants
 from ._controller import PDController
-from ._dynamics import N_STATE, body_forces, plant_rhs
+from ._dynamics import N_STATE, N_STATE_LAGGED, actuator_output, body_forces, plant_rhs
+from ._features import FEATURES, WindowPlan, feature_names
 from ._integrate import rk4_batch
-from ._params import RobotParams
+from ._params import RobotParams, RobotTable
 from ._trajectories import Path, default_path
 
 __all__ = ["SimulationResult", "simulate", "CarLikeRobotSimulator"]
-
-PARAM_NAMES = ("mass", "inertia")
 
 
 @lru_cache(maxsize=1)
 def _cached_default_path():
     return default_path()  # immutable, so sharing one instance is safe
-
-
-def _check_robot_parameters(mass, inertia):
-    mass = np.atleast_1d(np.asarray(mass, dtype=float))
-    inertia = np.atleast_1d(np.asarray(inertia, dtype=float))
-    if mass.ndim != 1 or mass.shape != inertia.shape:
-        raise ValueError(
-            "mass and inertia must be 1-d and of equal length, got shapes "
-            f"{mass.shape} and {inertia.shape}."
-        )
-    for name, values in (("mass", mass), ("inertia", inertia)):
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            raise ValueError(
-                f"{name} contains non-finite values (NaN or inf) in row(s) "
-                f"{_rows(bad)}: {values[bad[:10]].tolist()}."
-            )
-        bad = np.flatnonzero(values <= 0)
-        if bad.size:
-            raise ValueError(
-                f"{name} must be > 0; non-positive values in row(s) {_rows(bad)}: "
-                f"{values[bad[:10]].tolist()}."
-            )
-    return mass, inertia
-
-
-def _rows(idx):
-    idx = list(map(int, idx))
-    return str(idx) if len(idx) <= 10 else f"{idx[:10]} (and {len(idx) - 10} more)"
-
-
-def _check_table_values(X):
-    """Finite, non-negative, two columns, then positive: errors name the rows."""
-
-    def name(j):
-        return PARAM_NAMES[j] if j < len(PARAM_NAMES) else f"column {j}"
-
-    for j in range(X.shape[1]):
-        bad = np.flatnonzero(~np.isfinite(X[:, j]))
-        if bad.size:
-            raise ValueError(
-                f"X contains non-finite values (NaN or inf) in {name(j)}, row(s) "
-                f"{_rows(bad)}: {X[bad[:10], j].tolist()}."
-            )
-    for j in range(X.shape[1]):
-        bad = np.flatnonzero(X[:, j] < 0)
-        if bad.size:
-            raise ValueError(
-                f"Negative values in data: {name(j)} must be > 0, got "
-                f"{X[bad[:10], j].tolist()} in row(s) {_rows(bad)}."
-            )
-    if X.shape[1] != len(PARAM_NAMES):
-        raise ValueError(
-            f"X must have 2 columns (mass, inertia); got n_features = {X.shape[1]}."
-        )
-    for j in range(X.shape[1]):
-        bad = np.flatnonzero(X[:, j] == 0)
-        if bad.size:
-            raise ValueError(f"{name(j)} must be > 0, got zero in row(s) {_rows(bad)}.")
 
 
 @dataclass
@@ -128,9 +104,11 @@ class SimulationResult:
     measured_pose : ndarray of shape (n_robots, n_times, 3)
         Pose with sensor noise (equal to ``pose`` when ``noise_std=0``).
     control : ndarray of shape (n_robots, n_times, 2)
-        Saturated drive force (N) and steering angle (rad).
+        Drive force (N) and steering angle (rad) acting on the plant: the
+        saturated commands, or with an actuator lag the actuators' outputs.
     tyre_forces : ndarray of shape (n_robots, n_times, 2)
-        Front and rear lateral tyre forces ``(F_yf, F_yr)`` in N.
+        Front and rear lateral tyre forces ``(F_yf, F_yr)`` in N (with the
+        friction limit, if any).
     body_forces : ndarray of shape (n_robots, n_times, 3)
         Generalised forces ``(F_x, F_y, M_z)`` in N, N, N m.
     error : ndarray of shape (n_robots, n_times, 2)
@@ -138,9 +116,19 @@ class SimulationResult:
     features : ndarray of shape (n_robots, n_checkpoints)
         RMSE profile (the transformer's output).
     params : RobotParams
-        Shared constants.
-    dt, noise_std, heading_noise_std : float
-        Step size (s) and measurement noise (m, rad).
+        Shared constants (the per-robot values are in ``constants``).
+    dt, noise_std : float
+        Step size (s) and position measurement noise (m).
+    heading_noise_std : float or ndarray of shape (n_robots,)
+        Heading measurement noise (rad); per robot when its default follows
+        a per-robot wheelbase.
+    command : ndarray of shape (n_robots, n_times, 2)
+        The controller's saturated commands (equal to ``control`` without
+        actuator lag).
+    constants : dict of str to ndarray of shape (n_robots,)
+        The per-robot values of the fields given in ``simulate``'s
+        ``constants``; every other field is ``params``'s
+        (:meth:`robot_params` has them all).
     """
 
     time: np.ndarray
@@ -160,56 +148,44 @@ class SimulationResult:
     dt: float
     noise_std: float
     heading_noise_std: float
+    command: np.ndarray = None
+    constants: dict = field(default_factory=dict)
 
     @property
     def n_robots(self):
         return self.mass.shape[0]
 
+    def robot_params(self, i):
+        """Robot ``i``'s constants, every field, as a :class:`RobotParams`.
 
-def _reference_tables(path, dt, n_checkpoints):
-    n_steps = n_checkpoints * int(np.ceil(path.duration / (dt * n_checkpoints) - 1e-9))
-    if n_steps * dt > path.duration + 1.0:
-        # Rounding up to whole windows must stay on the path's short extension.
-        raise ValueError(
-            f"dt={dt} with n_checkpoints={n_checkpoints} rounds the run up to "
-            f"{n_steps * dt:.3f} s, more than 1 s beyond the path's duration "
-            f"{path.duration:.3f} s; use a smaller dt or fewer checkpoints."
+        Parameters
+        ----------
+        i : int
+            Robot index.
+
+        Returns
+        -------
+        params : RobotParams
+        """
+        own = {name: float(values[i]) for name, values in self.constants.items()}
+        return self.params.replace(
+            mass=float(self.mass[i]), inertia=float(self.inertia[i]), **own
         )
-    ref = path.evaluate(np.arange(2 * n_steps + 1) * (0.5 * dt))
-    ref["cos"], ref["sin"] = np.cos(ref["psi"]), np.sin(ref["psi"])
-    return n_steps, ref
 
 
-_REF_KEYS = ("X", "Y", "cos", "sin", "speed", "curvature", "yaw_rate")
-
-
-def _initial_state(ref):
-    """Every robot starts on the path's first pose, at its speed and yaw rate."""
-    return np.array(
-        [
-            ref["X"][0],
-            ref["Y"][0],
-            ref["psi"][0],
-            ref["speed"][0],
-            0.0,
-            ref["yaw_rate"][0],
-        ]
-    )
-
-
-def _integrate(mass, inertia, tables, params, controller, dt, observe):
-    """Run the batch on ``tables = _reference_tables(...)``, calling
+def _integrate(table, tables, controller, dt, observe):
+    """Run the NumPy batch on ``tables = _reference_tables(...)``, calling
     ``observe(k, y)`` at every grid point k = 0..N."""
     n_steps, ref = tables
     # Python floats per stage time: the reference costs nothing inside the loop.
     stage_refs = list(zip(*(ref[k].tolist() for k in _REF_KEYS)))
-    n = mass.shape[0]
-    y0 = np.repeat(_initial_state(ref)[:, None], n, axis=1)
+    y0 = _initial_states(ref, table, controller, _n_state(table))
+    mass, inertia = table.mass, table.inertia
 
     def rhs(j, y):
         trig = np.cos(y[2]), np.sin(y[2])  # shared by controller and plant
-        control = controller(stage_refs[j], y, params, trig)
-        return plant_rhs(j, y, control, mass, inertia, params, trig)
+        control = controller(stage_refs[j], y, table, trig)
+        return plant_rhs(j, y, control, mass, inertia, table, trig)
 
     # A robot that loses the path may overflow; it is detected and reported.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -226,23 +202,23 @@ def _runs_compiled(controller):
     return _COMPILED_LOOP and type(controller) is PDController
 
 
-def _integrate_compiled(
-    mass, inertia, tables, params, controller, dt, per_window, noise, record
-):
+def _integrate_compiled(table, tables, controller, dt, per_window, noise, record):
     """The compiled loop on ``tables``: ``(sums, worst, states)`` as
-    ``_ErrorWindows`` and the observer of ``_run_full`` would have them."""
+    ``_ErrorWindows`` and the observer of ``_run_full`` would have them
+    (``states`` with the 8 rows of the lagged model, or empty)."""
     n_steps, ref = tables
-    n = mass.shape[0]
-    y0 = _initial_state(ref)
+    n = table.n
+    # The loop always carries the actuators; without lag they are unused.
+    y0 = _initial_states(ref, table, controller, N_STATE_LAGGED)
     sums = np.zeros((n_steps // per_window, n))
     worst = np.zeros(n)
-    states = np.zeros((n_steps + 1 if record else 0, N_STATE, n))
+    states = np.zeros((n_steps + 1 if record else 0, N_STATE_LAGGED, n))
     closed_loop(
-        np.ascontiguousarray(mass, dtype=np.float64),
-        np.ascontiguousarray(inertia, dtype=np.float64),
+        np.ascontiguousarray(table.mass, dtype=np.float64),
+        np.ascontiguousarray(table.inertia, dtype=np.float64),
         np.ascontiguousarray(np.stack([ref[key] for key in _REF_KEYS])),
-        y0,
-        loop_constants(params, controller),
+        np.ascontiguousarray(y0.T),
+        loop_constants(table, controller),
         float(dt),
         int(n_steps),
         int(per_window),
@@ -254,90 +230,65 @@ def _integrate_compiled(
     return sums, worst, states
 
 
-class _ErrorWindows:
-    """Per-window sums of the squared measured position error, step by step.
-
-    One running sum per window and robot, added to in time order: the
-    features need no trajectory in memory, and each robot's arithmetic is
-    the same whatever batch it is simulated in (no reductions across robots
-    or over an array axis whose summation order depends on the layout).
-    """
-
-    def __init__(self, n_steps, ref, n_checkpoints, n, noise):
-        self.xd, self.yd = ref["X"][::2].tolist(), ref["Y"][::2].tolist()
-        self.per_window = n_steps // n_checkpoints
-        self.sums = np.zeros((n_checkpoints, n))
-        self.worst = np.zeros(n)  # largest true squared error, NaN if lost
-        self.noise = noise  # (n_t, 2, n) or None
-
-    def add(self, k, x, y):
-        with np.errstate(over="ignore", invalid="ignore"):
-            ex, ey = self.xd[k] - x, self.yd[k] - y
-            self.worst = np.maximum(self.worst, ex * ex + ey * ey)
-            if self.noise is not None:
-                ex = self.xd[k] - (x + self.noise[k, 0])
-                ey = self.yd[k] - (y + self.noise[k, 1])
-            if k:  # sample 0 (t = 0) is in no window
-                self.sums[(k - 1) // self.per_window] += ex * ex + ey * ey
-
-    def features(self, cumulative):
-        windows = self.sums / self.per_window
-        if cumulative:
-            windows = (
-                np.cumsum(windows, axis=0) / np.arange(1, windows.shape[0] + 1)[:, None]
-            )
-        return np.sqrt(windows).T
-
-
-def _noise_entropy(random_state):
-    """The integer that seeds every robot's noise stream for one call."""
-    if isinstance(random_state, Integral) and not isinstance(random_state, bool):
-        return int(random_state)
-    # None or a RandomState: one draw per call.
-    return int(check_random_state(random_state).randint(np.iinfo(np.int32).max))
-
-
-def _robot_noise(entropy, mass, inertia, n_t, noise_std, heading_noise_std=0.0):
-    """Each robot's measurement noise from its own stream.
-
-    Robot i's stream is seeded by ``SeedSequence([entropy, bits(mass_i),
-    bits(inertia_i)])`` (the float64 bit patterns): its noise depends on the
-    seed and on its own parameters only, never on the table, the batch or
-    the chunk it is simulated in. Position noise is drawn first, then the
-    heading noise, so features and logs agree for a seed.
-    """
-    n = mass.shape[0]
-    bits = np.column_stack([mass, inertia]).astype(np.float64).view(np.uint64)
-    xy = np.empty((n_t, 2, n))
-    psi = np.empty((n_t, n)) if heading_noise_std > 0 else None
-    for i in range(n):
-        rng = np.random.default_rng([entropy, int(bits[i, 0]), int(bits[i, 1])])
-        xy[:, :, i] = noise_std * rng.standard_normal((n_t, 2))
-        if psi is not None:
-            psi[:, i] = heading_noise_std * rng.standard_normal(n_t)
-    return xy, psi
-
-
-def _check_divergence(mass, inertia, worst, max_tracking_error, offset=0):
-    lost = np.flatnonzero(~(worst <= max_tracking_error**2))  # NaN counts as lost
-    if lost.size:
-        pairs = [(float(mass[i]), float(inertia[i])) for i in lost[:10]]
-        raise ValueError(
-            f"Robot(s) in row(s) {_rows(lost + offset)} lost the path (position error above "
-            f"max_tracking_error={max_tracking_error} m or a non-finite state); "
-            f"their (mass, inertia): {pairs}. Use parameters inside the scenario's "
-            "design ranges, a gentler path, other controller gains, or a smaller "
-            "dt (RK4 is unstable for stiff tyre modes at large steps)."
-        )
-
-
 def _features_chunk(
-    mass,
-    inertia,
+    table,
     offset,
     *,
     path,
-    params,
+    controller,
+    dt,
+    n_checkpoints,
+    cumulative,
+    noise_std,
+    entropy,
+    max_tracking_error,
+    features="paper",
+):
+    """The features of one chunk of robots, in memory O(chunk), not O(trajectory)."""
+    if features == "rich":
+        return _rich_chunk(
+            table,
+            offset,
+            path=path,
+            controller=controller,
+            dt=dt,
+            n_checkpoints=n_checkpoints,
+            cumulative=cumulative,
+            noise_std=noise_std,
+            entropy=entropy,
+            max_tracking_error=max_tracking_error,
+        )
+    tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
+    noise = None
+    if noise_std > 0:
+        noise, _ = _robot_noise(
+            entropy, table.mass, table.inertia, n_steps + 1, noise_std
+        )
+    windows = _ErrorWindows(n_steps, ref, n_checkpoints, table.n, noise)
+    if _runs_compiled(controller):
+        windows.sums, windows.worst, _ = _integrate_compiled(
+            table, tables, controller, dt, windows.per_window, noise, False
+        )
+    else:
+        observe = lambda k, y: windows.add(k, y[0], y[1])  # noqa: E731
+        _integrate(table, tables, controller, dt, observe)
+    _check_divergence(table, windows.worst, max_tracking_error, offset)
+    return windows.features(cumulative)
+
+
+#: Robots whose trajectories the compiled rich route holds at once: a chunk
+#: needs the paper's memory plus about 5 MB (8 states, 3 noises and 3
+#: measured signals per step at dt=0.01), whatever chunk_size, and the
+#: recorded states stay in cache (256 robots cost 10-15 % more time on
+#: 1000).  Each robot's features do not depend on it, to the bit.
+_RICH_BLOCK = 32
+
+
+def _rich_chunk(
+    table,
+    offset,
+    *,
+    path,
     controller,
     dt,
     n_checkpoints,
@@ -346,29 +297,52 @@ def _features_chunk(
     entropy,
     max_tracking_error,
 ):
-    """The features of one chunk of robots, in memory O(chunk), not O(trajectory)."""
+    """The rich features of one chunk: trajectories of blocks of robots, then
+    the log route's moments (:class:`~sklearn_qann.robot._features.WindowPlan`)."""
     tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
-    noise = None
-    if noise_std > 0:
-        noise, _ = _robot_noise(entropy, mass, inertia, n_steps + 1, noise_std)
-    windows = _ErrorWindows(n_steps, ref, n_checkpoints, len(mass), noise)
-    if _runs_compiled(controller):
-        windows.sums, windows.worst, _ = _integrate_compiled(
-            mass,
-            inertia,
-            tables,
-            params,
-            controller,
-            dt,
-            windows.per_window,
-            noise,
-            False,
-        )
-    else:
-        observe = lambda k, y: windows.add(k, y[0], y[1])  # noqa: E731
-        _integrate(mass, inertia, tables, params, controller, dt, observe)
-    _check_divergence(mass, inertia, windows.worst, max_tracking_error, offset)
-    return windows.features(cumulative)
+    n_t = n_steps + 1
+    # simulate's time grid and desired pose: a simulated log's, to the bit.
+    plan = WindowPlan(np.arange(n_t) * dt, n_steps * dt, n_checkpoints, dt)
+    desired = ref["X"][::2], ref["Y"][::2], ref["psi"][::2]
+    compiled = _runs_compiled(controller)
+    # The NumPy batch pays per array operation: one block, its 3 rows only.
+    block = _RICH_BLOCK if compiled else max(table.n, 1)
+    out = np.empty((table.n, 6 * n_checkpoints))
+    worst = np.empty(table.n)
+    for start in range(0, table.n, block):
+        rows = slice(start, min(start + block, table.n))
+        part = table.take(rows)
+        if compiled:
+            _, worst[rows], states = _integrate_compiled(
+                part, tables, controller, dt, n_steps // n_checkpoints, None, True
+            )
+        else:
+            worst[rows], states = _record_numpy(part, tables, controller, dt)
+        x, y, psi = states[:, 0], states[:, 1], states[:, 2]
+        if noise_std > 0:
+            # simulate's draw: positions, then the heading at unit scale, scaled.
+            noise_xy, noise_psi = _robot_noise(
+                entropy, part.mass, part.inertia, n_t, noise_std, 1.0
+            )
+            noise_psi *= np.sqrt(2.0) * noise_std / part.wheelbase
+            x, y = x + noise_xy[:, 0], y + noise_xy[:, 1]
+            psi = psi + noise_psi
+        out[rows] = plan.rich_features(desired, x, y, psi, cumulative)
+    _check_divergence(table, worst, max_tracking_error, offset)
+    return out
+
+
+def _record_numpy(table, tables, controller, dt):
+    """The NumPy batch's ``(worst, states)``: the largest true squared position
+    error (NaN if lost) and the poses, shape ``(n_steps + 1, 3, n)``."""
+    n_steps, ref = tables
+    states = np.empty((n_steps + 1, 3, table.n))
+    observe = lambda k, y: states.__setitem__(k, y[:3])  # noqa: E731
+    _integrate(table, tables, controller, dt, observe)
+    with np.errstate(over="ignore", invalid="ignore"):
+        ex = ref["X"][::2, None] - states[:, 0]
+        ey = ref["Y"][::2, None] - states[:, 1]
+        return np.max(ex * ex + ey * ey, axis=0), states
 
 
 def _defaults(path, params, controller):
@@ -378,12 +352,17 @@ def _defaults(path, params, controller):
     return path, params, controller
 
 
+def _one_or_all(values):
+    """One float if every robot has the same value, else all of them."""
+    if values.size and (values != values[0]).any():
+        return values.copy()  # a per-robot wheelbase
+    return float(values[0]) if values.size else 0.0
+
+
 def _run_full(
-    mass,
-    inertia,
+    table,
     *,
     path,
-    params,
     controller,
     dt,
     n_checkpoints,
@@ -393,39 +372,42 @@ def _run_full(
     random_state,
     max_tracking_error,
 ):
-    mass, inertia = _check_robot_parameters(mass, inertia)
-    path, params, controller = _defaults(path, params, controller)
-    n = mass.shape[0]
+    n, params = table.n, table.params
     tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
     if _runs_compiled(controller):
         per_window = n_steps // n_checkpoints
         states = _integrate_compiled(
-            mass, inertia, tables, params, controller, dt, per_window, None, True
+            table, tables, controller, dt, per_window, None, True
         )[2]
     else:
         steps = []
         observe = lambda k, y: steps.append(y.copy())  # noqa: E731
-        _integrate(mass, inertia, tables, params, controller, dt, observe)
-        states = np.stack(steps)  # (n_t, 6, n)
+        _integrate(table, tables, controller, dt, observe)
+        states = np.stack(steps)  # (n_t, 6 or 8, n)
+    if not table.lagged:
+        states = states[:, :N_STATE]
     n_t = n_steps + 1
     if heading_noise_std is None:
         # Two position markers on the axles, each with noise_std.
-        heading_noise_std = np.sqrt(2.0) * noise_std / params.wheelbase
+        heading_noise_std = np.sqrt(2.0) * noise_std / table.wheelbase
+    heading = np.broadcast_to(np.asarray(heading_noise_std, dtype=float), (n,))
     noise_xy = noise_psi = None
-    if noise_std > 0 or heading_noise_std > 0:
+    if noise_std > 0 or (heading > 0).any():
         noise_xy, noise_psi = _robot_noise(
             _noise_entropy(random_state),
-            mass,
-            inertia,
+            table.mass,
+            table.inertia,
             n_t,
             noise_std,
-            heading_noise_std,
+            1.0 if (heading > 0).any() else 0.0,
         )
+        if noise_psi is not None:
+            noise_psi *= heading  # 1.0 * z * h: the bits of h * z
     # The same step-by-step accumulation as transform: identical features.
     windows = _ErrorWindows(n_steps, ref, n_checkpoints, n, noise_xy)
     for k in range(n_t):
         windows.add(k, states[k, 0], states[k, 1])
-    _check_divergence(mass, inertia, windows.worst, max_tracking_error)
+    _check_divergence(table, windows.worst, max_tracking_error)
     features = windows.features(cumulative)
 
     xd, yd = ref["X"][::2], ref["Y"][::2]
@@ -438,17 +420,18 @@ def _run_full(
     if noise_psi is not None:
         measured_psi += noise_psi
     grid = {k: v[::2][:, None] for k, v in ref.items()}
-    st = np.moveaxis(states, 1, 0)  # (6, n_t, n)
-    control = controller(tuple(grid[k] for k in _REF_KEYS), st, params)
-    forces = body_forces(st, control, params)
+    st = np.moveaxis(states, 1, 0)  # (6 or 8, n_t, n)
+    command = controller(tuple(grid[k] for k in _REF_KEYS), st, table)
+    control = actuator_output(st, command, table)
+    forces = body_forces(st, control, table, table.mass)
 
     def robot_major(*arrays):
         return np.stack([a.T for a in arrays], axis=-1)
 
     return SimulationResult(
         time=np.arange(n_t) * dt,
-        mass=mass,
-        inertia=inertia,
+        mass=table.mass,
+        inertia=table.inertia,
         desired_pose=np.column_stack([xd, yd, ref["psi"][::2]]),
         desired_speed=ref["speed"][::2].copy(),
         pose=robot_major(st[0], st[1], st[2]),
@@ -462,7 +445,13 @@ def _run_full(
         params=params,
         dt=float(dt),
         noise_std=float(noise_std),
-        heading_noise_std=float(heading_noise_std),
+        heading_noise_std=_one_or_all(heading),
+        command=robot_major(command[0], command[1]),
+        constants={
+            name: getattr(table, name).copy()
+            for name in table.per_robot
+            if name not in PARAM_NAMES
+        },
     )
 
 
@@ -478,6 +467,7 @@ def simulate(
     mass,
     inertia,
     *,
+    constants=None,
     path=None,
     params=None,
     controller=None,
@@ -492,7 +482,8 @@ def simulate(
     r"""Simulate robots tracking a path and return the full trajectories.
 
     All robots share the path, the controller and the constants of
-    ``params``; only mass and inertia differ.  The closed loop (plant of
+    ``params``, except mass, inertia and the fields given in ``constants``,
+    which are each robot's own.  The closed loop (plant of
     :mod:`~sklearn_qann.robot._dynamics`, :class:`PDController`) is
     integrated by fixed-step RK4: compiled robot by robot for a
     :class:`PDController` (:mod:`~sklearn_qann.robot._closed_loop`), as one
@@ -502,14 +493,21 @@ def simulate(
     ----------
     mass, inertia : array-like of shape (n_robots,)
         Masses in kg and yaw inertias in kg m^2 (finite, > 0).
+    constants : dict of str to array-like of shape (n_robots,), default=None
+        Other per-robot constants by :class:`RobotParams` field name, e.g.
+        ``{"cornering_front": [90.0, 110.0]}`` (a scalar applies to every
+        robot); each value obeys its field's rule (see :class:`RobotParams`).
+        Fields not given are ``params``'s.
     path : Path, default=None
         Desired trajectory; ``None`` uses :func:`default_path`.
     params : RobotParams, default=None
-        Shared constants (``mass`` and ``inertia`` fields are ignored).
+        Shared constants (``mass``, ``inertia`` and the fields in
+        ``constants`` are ignored).
     controller : PDController, default=None
         Fixed gains; ``None`` uses the nominal tuning.
     dt : float, default=0.01
-        RK4 step in s (also the sampling period of the logs).
+        RK4 step in s (also the sampling period of the logs); an actuator lag
+        must be 0 or at least ``dt``.
     n_checkpoints : int, default=20
         Number of RMSE windows.
     cumulative : bool, default=False
@@ -521,7 +519,8 @@ def simulate(
         Standard deviation in rad of the heading measurement; ``None`` means
         two position markers on the axles: ``sqrt(2) * noise_std / wheelbase``.
     random_state : int, RandomState instance or None, default=None
-        Seeds the measurement noise.
+        Seeds the measurement noise (each robot's stream: seed, mass and
+        inertia; robots that differ only in other constants share it).
     max_tracking_error : float, default=1.0
         A robot whose true position error ever exceeds this (m), or whose
         state becomes non-finite, has lost the path: ``ValueError``.
@@ -533,8 +532,9 @@ def simulate(
     Raises
     ------
     ValueError
-        On invalid mass/inertia (naming the rows) or lost robots (naming the
-        rows and their parameters).
+        On invalid mass, inertia or constants (naming the field and rows),
+        an actuator lag shorter than ``dt``, or lost robots (naming the rows
+        and their parameters).
 
     Examples
     --------
@@ -544,13 +544,25 @@ def simulate(
     ((2, 20), 3)
     >>> bool(res.features[1, 3] > res.features[0, 3])  # heavier lags more
     True
+
+    Per-robot constants: the same robot with softer front tyres and a 20 ms
+    drive lag, which lags more on the first straight (windows 0-3):
+
+    >>> res = simulate([10.0, 10.0], [0.2, 0.2],
+    ...                constants={"cornering_front": [100.0, 80.0],
+    ...                           "drive_lag": [0.0, 0.02]})
+    >>> res.robot_params(1).cornering_front, res.constants["drive_lag"].tolist()
+    (80.0, [0.0, 0.02])
+    >>> bool((res.features[1, :4] > res.features[0, :4]).all())
+    True
     """
     _check_args(dt, n_checkpoints, noise_std, max_tracking_error, heading_noise_std)
+    path, params, controller = _defaults(path, params, controller)
+    table = robot_table(params, check_constants(mass, inertia, constants))
+    check_lags(table, dt)
     return _run_full(
-        mass,
-        inertia,
+        table,
         path=path,
-        params=params,
         controller=controller,
         dt=dt,
         n_checkpoints=n_checkpoints,
@@ -572,26 +584,33 @@ def _check_args(dt, n_checkpoints, noise_std, max_tracking_error, heading_noise_
 
 
 class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
-    r"""Map robot parameters (mass, inertia) to their tracking-error profile.
+    r"""Map robot parameters (mass, inertia, ...) to their tracking-error profile.
 
-    ``transform`` simulates one robot per row of ``X`` (columns ``mass`` in
-    kg and ``inertia`` in kg m^2) along the same path with the same fixed
-    controller and returns the RMSE of the position error over
-    ``n_checkpoints`` equal time windows, columns ``rmse_00`` ... .  The
-    transformer is stateless: ``fit`` only validates ``X`` and records
-    ``n_features_in_`` (and ``feature_names_in_``); ``transform`` works
-    without it.  See :func:`simulate` for the model and the full logs.
+    ``transform`` simulates one robot per row of ``X`` along the same path
+    with the same fixed controller and returns the RMSE of the position
+    error over ``n_checkpoints`` equal time windows, columns ``rmse_00`` ...
+    (``features="paper"``), or per window the mean and the RMS of the
+    along-track, cross-track and heading errors (``features="rich"``,
+    columns ``along_mean_00`` ... ``heading_rms_19``).
+    ``X`` holds each robot's ``mass`` (kg) and ``inertia`` (kg m^2), and, as
+    named columns of a DataFrame, any other :class:`RobotParams` field the
+    robots do not share (e.g. ``cornering_front``, ``drive_lag``); the
+    fields it does not name are ``params``'s.  The transformer is
+    stateless: ``fit`` only validates ``X`` and records ``n_features_in_``
+    (and ``feature_names_in_``); ``transform`` works without it.  See
+    :func:`simulate` for the model and the full logs.
 
     Parameters
     ----------
     path : Path, default=None
         Desired trajectory; ``None`` uses :func:`default_path`.
     params : RobotParams, default=None
-        Constants shared by all robots; ``None`` uses ``RobotParams()``.
+        Constants shared by all robots (except those ``X`` gives); ``None``
+        uses ``RobotParams()``.
     controller : PDController, default=None
         Fixed PD gains; ``None`` uses the nominal tuning.
     dt : float, default=0.01
-        RK4 step in s.
+        RK4 step in s; an actuator lag must be 0 or at least ``dt``.
     n_checkpoints : int, default=20
         Number of RMSE windows (output columns).
     cumulative : bool, default=False
@@ -602,32 +621,56 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         Seeds the noise; with an int every ``transform`` call is repeatable.
         Each robot draws its noise from its own stream, seeded by this seed
         and the robot's own (mass, inertia): a robot gets the same noise in
-        any table, fold, chunk or worker (two robots with equal parameters
-        get equal noise). A RandomState or None gives one draw per call.
+        any table, fold, chunk or worker (two robots with equal mass and
+        inertia get equal noise, whatever their other constants). A
+        RandomState or None gives one draw per call.
     max_tracking_error : float, default=1.0
         Position error in m beyond which a robot counts as lost (error).
     chunk_size : int or None, default=4000
         Robots simulated together. Memory is O(chunk_size), never the
         trajectories: each window's squared error is summed as the
         integration goes (about 19 MB of noise per 1000 robots when
-        ``noise_std > 0``, a few MB otherwise). None: one chunk. The features
-        do not depend on it, to the bit.
+        ``noise_std > 0``, a few MB otherwise); ``features="rich"`` holds
+        the trajectories of 32 robots at a time besides (about 5 MB at
+        ``dt=0.01``). None: one chunk. The features do not depend on it, to
+        the bit.
     n_jobs : int or None, default=None
         Chunks simulated in parallel through joblib; under
         ``joblib.parallel_config(backend="dask")`` they run on a
         dask.distributed cluster. The features do not depend on it.
+    features : {"paper", "rich"}, default="paper"
+        ``"paper"``: the paper's ``n_checkpoints`` position RMSE (m).
+        ``"rich"``: ``6 * n_checkpoints`` features, for each of the
+        along-track, cross-track (m) and heading (rad) errors in the path
+        frame of the desired pose, its mean and its RMS per window
+        (cumulative with ``cumulative=True``), grouped by signal, then
+        statistic (:func:`feature_names`).  They are measured with the
+        position noise and a heading noise of ``sqrt(2) * noise_std /
+        wheelbase`` (two markers on the axles, as :func:`simulate`'s
+        default), and equal :func:`tracking_error_profile` of the run's log
+        with ``features="rich"``.
 
     Attributes
     ----------
     n_features_in_ : int
-        Always 2 once fitted.
-    feature_names_in_ : ndarray of shape (2,)
-        ``['mass', 'inertia']``, set when ``X`` is a DataFrame.
+        The number of per-robot columns (2 for mass and inertia alone).
+    feature_names_in_ : ndarray of shape (n_features_in_,)
+        Set when ``X`` is a DataFrame: ``'mass'``, ``'inertia'``, then its
+        other fields in :class:`RobotParams`'s order, whatever the frame's.
 
     See Also
     --------
     simulate : The same simulation with all trajectories.
     make_robot_dataset : Random robots and their features.
+
+    Notes
+    -----
+    An array ``X`` must have exactly the two columns mass and inertia: other
+    constants come only by name, as DataFrame columns, so that a column is
+    never taken for another field by its position.  Values obey the fields'
+    rules (finite; ``> 0``, or ``>= 0`` for the viscous coefficients and the
+    lags; ``tyre_friction`` may be ``inf``, no friction limit); errors name
+    the column and the rows.
 
     Examples
     --------
@@ -639,6 +682,25 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
     (2, 20)
     >>> sim.get_feature_names_out()[:2]
     array(['rmse_00', 'rmse_01'], dtype=object)
+
+    Robots whose tyres and drive lag differ, by named columns:
+
+    >>> import pandas as pd
+    >>> robots = pd.DataFrame({"mass": [10.0, 10.0], "inertia": [0.2, 0.2],
+    ...                        "cornering_front": [100.0, 80.0],
+    ...                        "drive_lag": [0.0, 0.02]})
+    >>> sim.fit(robots).feature_names_in_.tolist()
+    ['mass', 'inertia', 'cornering_front', 'drive_lag']
+    >>> sim.transform(robots).shape
+    (2, 20)
+
+    The rich features: six per window.
+
+    >>> rich = CarLikeRobotSimulator(features="rich")
+    >>> rich.transform(np.array([[5.0, 0.1]])).shape
+    (1, 120)
+    >>> rich.get_feature_names_out()[[0, 20, 40, 119]].tolist()
+    ['along_mean_00', 'along_rms_00', 'cross_mean_00', 'heading_rms_19']
 
     The simulator maps parameters to features, so a pipeline fitted on
     ``(params, params)`` learns the inverse map:
@@ -670,6 +732,7 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         "max_tracking_error": [Interval(Real, 0, None, closed="neither")],
         "chunk_size": [Interval(Integral, 1, None, closed="left"), None],
         "n_jobs": [Integral, None],
+        "features": [StrOptions(set(FEATURES))],
     }
 
     def __init__(
@@ -686,6 +749,7 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         max_tracking_error=1.0,
         chunk_size=4000,
         n_jobs=None,
+        features="paper",
     ):
         self.path = path
         self.params = params
@@ -698,6 +762,7 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         self.max_tracking_error = max_tracking_error
         self.chunk_size = chunk_size
         self.n_jobs = n_jobs
+        self.features = features
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -706,30 +771,21 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         tags.transformer_tags.preserves_dtype = ["float64"]
         return tags
 
-    def _select_columns(self, X):
-        columns = getattr(X, "columns", None)
-        if columns is None:
-            return X
-        names = [str(c) for c in columns]
-        missing = [c for c in PARAM_NAMES if c not in names]
-        extra = [c for c in names if c not in PARAM_NAMES]
-        if missing or extra or len(names) != len(set(names)):
-            raise ValueError(
-                f"X must have exactly the columns {list(PARAM_NAMES)}; missing "
-                f"{missing}, unexpected {extra}, got {names}."
-            )
-        return X[list(PARAM_NAMES)]
-
     def _validate_X(self, X, reset):
-        X = self._select_columns(X)
+        """``X`` checked, as a float array, and the fields of its columns."""
+        columns = getattr(X, "columns", None)
+        names = list(PARAM_NAMES)
+        if columns is not None:  # by name, in the canonical order
+            names = check_columns(columns)
+            X = X[names]
         if reset or hasattr(self, "n_features_in_"):
             X = validate_data(
                 self, X, reset=reset, dtype=np.float64, ensure_all_finite=False
             )
         else:  # stateless use before fit: validate without recording anything
             X = check_array(X, dtype=np.float64, ensure_all_finite=False)
-        _check_table_values(X)
-        return X[:, 0], X[:, 1]
+        check_table_values(X, names)
+        return X, names
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -737,8 +793,9 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : {array-like, DataFrame} of shape (n_samples, 2)
-            Columns ``mass`` (kg) and ``inertia`` (kg m^2).
+        X : {array-like, DataFrame} of shape (n_samples, n_features)
+            Columns ``mass`` (kg) and ``inertia`` (kg m^2); a DataFrame may
+            name other :class:`RobotParams` fields.
         y : None
             Ignored.
 
@@ -746,44 +803,52 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         -------
         self : CarLikeRobotSimulator
         """
-        self._validate_X(X, reset=True)
+        X, names = self._validate_X(X, reset=True)
+        check_lags(self._table(X, names), self.dt)
         return self
+
+    def _table(self, X, names):
+        params = RobotParams() if self.params is None else self.params
+        return RobotTable(params, X.shape[0], dict(zip(names, X.T)))
 
     def transform(self, X):
         """Simulate every row and return its RMSE profile.
 
         Parameters
         ----------
-        X : {array-like, DataFrame} of shape (n_samples, 2)
-            Columns ``mass`` (kg) and ``inertia`` (kg m^2), finite and > 0.
+        X : {array-like, DataFrame} of shape (n_samples, n_features)
+            Columns ``mass`` (kg) and ``inertia`` (kg m^2), finite and > 0;
+            a DataFrame may name other :class:`RobotParams` fields, each
+            within its field's rule.
 
         Returns
         -------
-        features : ndarray of shape (n_samples, n_checkpoints)
-            RMSE of the position error in m per window.
+        features : ndarray of shape (n_samples, n_checkpoints) or (n_samples, 6 * n_checkpoints)
+            RMSE of the position error in m per window, or with
+            ``features="rich"`` the means and RMS of the path-frame errors
+            (m, m, rad) in :meth:`get_feature_names_out`'s order.
 
         Raises
         ------
         ValueError
-            For bad values or columns, or robots that lose the path (the
-            message names the rows).
+            For bad values or columns, a lag shorter than ``dt``, or robots
+            that lose the path (the messages name the columns and rows).
         """
         self._validate_params()
-        mass, inertia = self._validate_X(X, reset=False)
-        _check_robot_parameters(mass, inertia)
-        path, params, controller = _defaults(self.path, self.params, self.controller)
-        n = mass.shape[0]
+        X, names = self._validate_X(X, reset=False)
+        table = self._table(X, names)
+        check_lags(table, self.dt)
+        path, _, controller = _defaults(self.path, self.params, self.controller)
+        n = table.n
         size = n if self.chunk_size is None else self.chunk_size
         starts = range(0, n, max(size, 1)) if n else []
         task = delayed(_features_chunk)
         entropy = _noise_entropy(self.random_state)  # once: one stream per robot
         chunks = Parallel(n_jobs=self.n_jobs)(
             task(
-                mass[i : i + size],
-                inertia[i : i + size],
+                table.take(slice(i, i + size)),
                 i,
                 path=path,
-                params=params,
                 controller=controller,
                 dt=self.dt,
                 n_checkpoints=self.n_checkpoints,
@@ -791,21 +856,27 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
                 noise_std=self.noise_std,
                 entropy=entropy,
                 max_tracking_error=self.max_tracking_error,
+                features=self.features,
             )
             for i in starts
         )
         if not chunks:
-            return np.empty((0, self.n_checkpoints))
+            return np.empty((0, len(self.get_feature_names_out())))
         return np.vstack(chunks)
 
     def get_feature_names_out(self, input_features=None):
-        """Output column names ``rmse_00``, ``rmse_01``, ...
+        """Output column names: ``rmse_00``, ``rmse_01``, ... or the rich ones.
+
+        With ``features="rich"``: ``along_mean_00`` ... ``along_mean_19``,
+        ``along_rms_00`` ..., then ``cross_...`` and ``heading_...``
+        (:func:`feature_names`).
 
         Parameters
         ----------
         input_features : array-like of str or None, default=None
-            Checked against the input names if given; must be
-            ``['mass', 'inertia']``.
+            Checked against the input names if given: ``mass``, ``inertia``
+            and optionally other :class:`RobotParams` fields (after ``fit``,
+            ``feature_names_in_``).
 
         Returns
         -------
@@ -814,12 +885,5 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         if input_features is not None:
             if hasattr(self, "n_features_in_"):
                 input_features = _check_feature_names_in(self, input_features)
-            if [str(c) for c in input_features] != list(PARAM_NAMES):
-                raise ValueError(
-                    f"input_features must be {list(PARAM_NAMES)}, got "
-                    f"{list(input_features)}."
-                )
-        width = max(2, len(str(self.n_checkpoints - 1)))
-        return np.asarray(
-            [f"rmse_{i:0{width}d}" for i in range(self.n_checkpoints)], dtype=object
-        )
+            check_columns(input_features, what="input_features")
+        return feature_names(self.features, self.n_checkpoints)

@@ -74,6 +74,12 @@ _NOT_FINGERPRINTED = {
 }
 
 
+#: What a checkpoint's state holds (see ``_save_checkpoint``).
+_CHECKPOINT_KEYS = ("fingerprint", "swarm", "splits", "results")
+#: The bit generators a checkpointed swarm's Generator may use.
+_BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
+
+
 class _FrozenSplits:
     """A CV splitter that replays the splits of its first call (or given ones).
 
@@ -178,7 +184,10 @@ class PSOSearchCV(BaseSearchCV):
         every swarm step, and a fit with the same arguments and data resumes
         from the last finished step, ending with the same results as an
         uninterrupted run. A checkpoint from other arguments is refused.
-        Checkpoints are pickles: load only your own.
+        The file is data, not code (JSON and NumPy arrays in a zip archive,
+        read with ``allow_pickle=False``), so opening one runs nothing; a
+        file that is not a checkpoint, is damaged, of another version or an
+        old pickled one is refused with a ``ValueError`` saying which.
     population : bool, default=True
         Train each swarm step's candidates together when the estimator can:
         an estimator with a ``prefit_population(candidate_params, datasets,
@@ -458,14 +467,16 @@ class PSOSearchCV(BaseSearchCV):
 
     def _save_checkpoint(self):
         run = self._pso_run
+        results = dict(run["all"])
+        # Categories by index: a category may be any object, an estimator too.
+        results["params"] = _checkpoint.encode_params(run["space"], results["params"])
         _checkpoint.save(
             self.checkpoint_path,
             {
-                "version": _checkpoint.CHECKPOINT_VERSION,
                 "fingerprint": run["fingerprint"],
                 "swarm": run["swarm"].get_state(),
                 "splits": run["frozen"].splits,
-                "results": run["all"],
+                "results": results,
             },
         )
 
@@ -497,7 +508,7 @@ class PSOSearchCV(BaseSearchCV):
                 )
             run["fingerprint"] = self._fingerprint()
             if os.path.exists(self.checkpoint_path):
-                state = _checkpoint.load(self.checkpoint_path)
+                state = _checkpoint.load(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
                 _checkpoint.check_fingerprint(
                     self.checkpoint_path, state["fingerprint"], run["fingerprint"]
                 )
@@ -515,9 +526,7 @@ class PSOSearchCV(BaseSearchCV):
             )
             run["frozen"] = _FrozenSplits(self._cv_splitter())
         else:
-            run["swarm"] = Swarm.from_state(state["swarm"])
-            run["frozen"] = _FrozenSplits(self._cv_splitter(), state["splits"])
-            run["restored"] = state["results"]
+            self._restore(state)
             if run["swarm"].n_steps > self.n_iterations:
                 raise ValueError(
                     f"The checkpoint {os.fspath(self.checkpoint_path)!r} holds "
@@ -525,6 +534,31 @@ class PSOSearchCV(BaseSearchCV):
                     f"{self.n_iterations}."
                 )
         self.resumed_from_ = run["swarm"].n_steps
+
+    def _restore(self, state):
+        """The swarm, folds and results of a checkpoint whose fingerprint matched."""
+        run = self._pso_run
+        try:
+            # The one name the state gives: a bit generator, from a closed list.
+            rng_class = state["swarm"]["rng_class"]
+            if rng_class not in _BIT_GENERATORS:
+                raise ValueError(f"rng_class={rng_class!r} is not a bit generator")
+            swarm = Swarm.from_state(state["swarm"])
+            results = dict(state["results"])
+            results["params"] = _checkpoint.decode_params(
+                run["space"], results["params"]
+            )
+            splits = [
+                (np.asarray(train), np.asarray(test)) for train, test in state["splits"]
+            ]
+            if not {"out", "more"} <= set(results):
+                raise KeyError("out" if "out" not in results else "more")
+        except Exception as exc:  # a well-formed file whose state is not a search's
+            path = os.fspath(self.checkpoint_path)
+            raise _checkpoint.damaged(path, exc) from exc
+        run["swarm"] = swarm
+        run["frozen"] = _FrozenSplits(self._cv_splitter(), splits)
+        run["restored"] = results
 
     def _cv_splitter(self):
         """The CV splitter BaseSearchCV.fit built (scikit-learn >= 1.8 keeps it

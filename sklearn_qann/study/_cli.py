@@ -10,15 +10,11 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..identify._cli import COMMANDS as ROBOT_COMMANDS
+from ..identify._cli import OneLineParser, add_commands, run_command
 from ._config import PRESETS, StudyError
 from ._pipeline import PROTOCOLS
 from ._run import run_study
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        # One line, argparse's "prog: error: ..." form, status 2.
-        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _integer(low):
@@ -66,12 +62,14 @@ def _noise(text):
 
 
 def build_parser():
-    parser = _Parser(
+    parser = OneLineParser(
         prog="sklearn-qann",
-        description="Identify robot mass and inertia with QANN and CANN, as in "
-        "Numbi, Fazilat & Zioui (2025), and write the study's report.",
+        description="Identify robot mass and inertia with QANN and CANN: run the "
+        "study of Numbi, Fazilat & Zioui (2025) and write its report (study), or "
+        "identify your own robot from its logs (config, reference, train, "
+        "identify).",
     )
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", parser_class=OneLineParser)
     study = sub.add_parser(
         "study",
         help="run the study and write its report",
@@ -118,6 +116,7 @@ def build_parser():
         action="store_true",
         help="replace a different study found in --out instead of refusing",
     )
+    add_commands(sub)
     return parser
 
 
@@ -128,6 +127,8 @@ def main(argv=None):
         argv = ["study", *argv]  # the study is the default command
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command in ROBOT_COMMANDS:
+        return run_command(args, parser)
     try:
         run_study(
             args.preset,

@@ -8,7 +8,9 @@ import numbers
 from ._pipeline import PROTOCOLS
 
 #: Every setting of a study; a preset fills them all. The 50/21 split runs
-#: ``n_trials`` trials too; the noise sweep ``min(noise_trials, n_trials)``.
+#: ``n_trials`` trials too; the noise sweep ``min(noise_trials, n_trials)``;
+#: the robustness section ``robustness_trials`` (0: left out), each on
+#: ``robustness_robots`` = [training robots, test robots] of its own.
 PRESETS = {
     "quick": {
         "n_train": 200,
@@ -19,6 +21,8 @@ PRESETS = {
         "n_iterations": 4,
         "noise_mm": [0.0, 0.1, 1.0, 5.0],
         "noise_trials": 3,
+        "robustness_robots": [200, 100],
+        "robustness_trials": 3,
         "protocols": list(PROTOCOLS),
         "seed": 0,
     },
@@ -31,6 +35,8 @@ PRESETS = {
         "n_iterations": 100,
         "noise_mm": [0.0, 0.1, 1.0, 5.0],
         "noise_trials": 10,
+        "robustness_robots": [1000, 200],
+        "robustness_trials": 5,
         "protocols": list(PROTOCOLS),
         "seed": 0,
     },
@@ -45,17 +51,20 @@ _COUNTS = (
     "n_iterations",
     "noise_trials",
 )
+#: Settings that only add work of their own: a folder written before they
+#: existed holds none of it, so it resumes (the section is then computed).
+ADDED_SETTINGS = ("robustness_robots", "robustness_trials")
 
 
 class StudyError(ValueError):
     """A bad study setting, or an output folder holding another study."""
 
 
-def _positive_int(name, value):
+def _positive_int(name, value, low=1):
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise StudyError(f"{name} must be an integer >= 1, got {value!r}.")
-    if value < 1:
-        raise StudyError(f"{name} must be >= 1, got {value}.")
+        raise StudyError(f"{name} must be an integer >= {low}, got {value!r}.")
+    if value < low:
+        raise StudyError(f"{name} must be >= {low}, got {value}.")
     return int(value)
 
 
@@ -79,6 +88,10 @@ def make_settings(preset="quick", **overrides):
         settings[name] = _positive_int(name, settings[name])
     settings["noise_trials"] = min(settings["noise_trials"], settings["n_trials"])
     settings["noise_mm"] = _noise_levels(settings["noise_mm"])
+    settings["robustness_robots"] = _robot_counts(settings["robustness_robots"])
+    settings["robustness_trials"] = _positive_int(
+        "robustness_trials", settings["robustness_trials"], low=0
+    )
     protocols = settings["protocols"]
     if isinstance(protocols, str):
         protocols = list(PROTOCOLS) if protocols == "both" else [protocols]
@@ -109,3 +122,35 @@ def _noise_levels(levels):
     if not out:
         raise StudyError("noise needs at least one level (mm).")
     return sorted(set(out))
+
+
+def _robot_counts(counts):
+    """``[training robots, test robots]``, each an integer >= 1."""
+    message = (
+        "robustness_robots must be two integers >= 1 (training and test robots), "
+        f"got {counts!r}."
+    )
+    if isinstance(counts, (str, bytes)) or not hasattr(counts, "__len__"):
+        raise StudyError(message)
+    if len(counts) != 2:
+        raise StudyError(message)
+    for n in counts:
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+            raise StudyError(message)
+    return [int(n) for n in counts]
+
+
+def differing_settings(old, settings):
+    """The settings in which a folder's ``old`` ones differ from ``settings``.
+
+    A setting of :data:`ADDED_SETTINGS` that ``old`` lacks is no difference:
+    the folder was written before it existed and holds none of its work.
+    """
+    if old is None:
+        return list(settings)
+    changed = [
+        k
+        for k in settings
+        if (k in old or k not in ADDED_SETTINGS) and old.get(k) != settings[k]
+    ]
+    return changed + [k for k in old if k not in settings]

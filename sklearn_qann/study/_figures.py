@@ -11,9 +11,21 @@ import numpy as np
 
 from ..networks import activations as act
 from ..robot import simulate
-from ._trials import TARGETS, UNITS
+from ._robustness import CONDITIONS, FEATURES, NETWORKS, SPLIT
+from ._trials import LEAST_SQUARES, TARGETS, UNITS
 
-COLORS = {"QANN": "tab:purple", "CANN": "tab:green", "LS": "tab:gray"}
+COLORS = {
+    "QANN": "tab:purple",
+    "CANN": "tab:green",
+    "LS": "tab:gray",
+    "LS-cmd": "tab:brown",
+}
+#: Least squares apart from the networks: the oracle dotted, open markers;
+#: the commands route dash-dotted.
+STYLES = {
+    "LS": dict(ls=":", marker="s", mfc="none"),
+    "LS-cmd": dict(ls="-.", marker="D"),
+}
 
 
 def _plt():
@@ -194,7 +206,7 @@ def trial_distributions(trials, path):
 
 
 def noise_sweep(trials, path):
-    """Validation RMSE against sensor noise: networks and least squares."""
+    """Validation RMSE against sensor noise: networks and both least squares."""
     plt = _plt()
     rows = trials[trials["split"] == "noise"]
     levels = sorted(rows["noise_mm"].unique())
@@ -202,17 +214,18 @@ def noise_sweep(trials, path):
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for j, t in enumerate(TARGETS):
         ax = axes[j]
-        for network in ("QANN", "CANN", "LS"):
+        for network in ("QANN", "CANN", *LEAST_SQUARES):
             sub = rows[rows.network == network].groupby("noise_mm")[f"val_rmse_{t}"]
             mean, sd = sub.mean().reindex(levels), sub.std().reindex(levels)
+            least = LEAST_SQUARES.get(network)
             ax.errorbar(
                 x,
                 mean,
                 yerr=sd,
-                marker="o",
                 capsize=3,
                 color=COLORS[network],
-                label="least squares" if network == "LS" else network,
+                label=network if least is None else least[1],
+                **STYLES.get(network, dict(marker="o")),
             )
         floor = rows[f"mean_val_rmse_{t}"].mean()
         ax.axhline(floor, color="tab:red", ls="--", label="mean predictor")
@@ -221,6 +234,47 @@ def noise_sweep(trials, path):
             xlabel="position noise sd [mm]",
             ylabel=f"validation RMSE [{UNITS[t]}]",
             title=f"{t}: sensor-noise sweep",
+            yscale="log",
+        )
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def robustness(trials, path):
+    """Validation RMSE per robustness condition and network, log scale."""
+    plt = _plt()
+    rows = trials[trials["split"] == SPLIT]
+    conditions = [(f, *c) for f in FEATURES for c in CONDITIONS]
+    x = np.arange(len(conditions))
+    width = 0.8 / len(NETWORKS)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    for j, t in enumerate(TARGETS):
+        ax = axes[j]
+        for k, network in enumerate(NETWORKS):
+            sub = rows[rows.network == network].groupby(
+                ["features", "training", "test_robots"]
+            )[f"val_rmse_{t}"]
+            mean = sub.mean().reindex(conditions)
+            sd = sub.std().reindex(conditions).fillna(0.0)
+            ax.bar(
+                x + (k - (len(NETWORKS) - 1) / 2) * width,
+                mean,
+                width,
+                yerr=sd,
+                capsize=3,
+                color=COLORS[network],
+                label=network,
+            )
+        ax.set_xticks(
+            x,
+            [f"{f}\n{tr} -> {te}" for f, tr, te in conditions],
+            fontsize=7,
+        )
+        ax.set(
+            xlabel="features, training robots -> test robots",
+            ylabel=f"validation RMSE [{UNITS[t]}]",
+            title=f"{t}: nominal against randomised training",
             yscale="log",
         )
         ax.legend(fontsize=8)

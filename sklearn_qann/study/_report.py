@@ -16,8 +16,9 @@ import numpy as np
 import pandas as pd
 
 from ..networks import PAPER_LEARNING_RATES
+from . import _robustness as robustness
 from ._statistics import paired_comparison, verdict
-from ._trials import TARGETS, UNITS, epoch_checkpoints
+from ._trials import LEAST_SQUARES, TARGETS, UNITS, epoch_checkpoints
 
 #: The paper's published numbers (PAPER_NOTES.md: Table 4 and Section 3.3):
 #: training RMSE by epoch, and validation RMSE.
@@ -100,7 +101,7 @@ def comparisons(trials, settings):
     """Paired QANN - CANN validation RMSE per split, protocol and target."""
     out = []
     for split in trials.split.unique():
-        if split == "noise":
+        if split in ("noise", robustness.SPLIT):
             continue
         rows = trials[trials.split == split]
         randomised = split.endswith("random")
@@ -153,7 +154,10 @@ def comparison_table(comps):
 
 
 def health_table(trials):
-    rows = trials[trials.network != "LS"]
+    rows = trials[~trials.network.isin(list(LEAST_SQUARES))]  # nothing fitted
+    if "test_robots" in rows:
+        # The robustness section tests a nominal-trained network twice: one fit.
+        rows = rows[rows["test_robots"].ne("nominal")]
     out = []
     for (split, protocol, network, noise), sub in rows.groupby(
         ["split", "protocol", "network", "noise_mm"], sort=False
@@ -191,25 +195,169 @@ def convergence_table(trials):
     return pd.DataFrame(out)
 
 
+def _method(network):
+    """A noise-sweep row's label: least squares says what it was given."""
+    return LEAST_SQUARES[network][1] if network in LEAST_SQUARES else network
+
+
 def noise_table(trials):
+    """Validation RMSE per noise level: the networks, then least squares."""
     rows = trials[trials.split == "noise"]
     out = []
     for (noise, network), sub in rows.groupby(["noise_mm", "network"]):
-        row = {
-            "noise [mm]": noise,
-            "method": "least squares" if network == "LS" else network,
-        }
+        row = {"noise [mm]": noise, "method": _method(network)}
         for t in TARGETS:
             row[f"validation {t} [{UNITS[t]}]"] = _pm(
                 sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
             )
         out.append(row)
     df = pd.DataFrame(out)
-    order = {"QANN": 0, "CANN": 1, "least squares": 2}
+    methods = ["QANN", "CANN", *map(_method, LEAST_SQUARES)]
+    order = {m: i for i, m in enumerate(methods)}
     return df.sort_values(
         ["noise [mm]", "method"],
         key=lambda s: s.map(order) if s.name == "method" else s,
     )
+
+
+def robustness_rows(trials):
+    """The robustness section's rows of ``trials`` (empty when it did not run)."""
+    return trials[trials.split == robustness.SPLIT]
+
+
+def robustness_table(trials):
+    """Validation RMSE and bias per feature set, training, test robots, network.
+
+    Mean ± sd over the trials; the bias is the mean of predicted - true.
+    """
+    rows = robustness_rows(trials)
+    out = []
+    for features in robustness.FEATURES:
+        for training, test in robustness.CONDITIONS:
+            for network in robustness.NETWORKS:
+                sub = rows[
+                    (rows.features == features)
+                    & (rows.training == training)
+                    & (rows.test_robots == test)
+                    & (rows.network == network)
+                ]
+                if sub.empty:
+                    continue
+                row = {
+                    "features": f"{features} ({int(sub.n_features.max())})",
+                    "trained on": f"{training} robots",
+                    "tested on": f"{test} robots",
+                    "network": network,
+                }
+                for t in TARGETS:
+                    rmse, bias = sub[f"val_rmse_{t}"], sub[f"val_bias_{t}"]
+                    row[f"{t} RMSE [{UNITS[t]}]"] = _pm(rmse.mean(), rmse.std())
+                    row[f"{t} bias [{UNITS[t]}]"] = bias.mean()
+                row["trials"] = int(sub[f"val_rmse_{TARGETS[0]}"].notna().sum())
+                out.append(row)
+    return pd.DataFrame(out)
+
+
+def _times(ratio):
+    """A ratio in words: two significant digits, no exponent."""
+    if not np.isfinite(ratio) or ratio <= 0:
+        return _fmt(float(ratio))
+    if ratio < 10:
+        return f"{ratio:.2g}"
+    digits = int(math.floor(math.log10(ratio))) - 1
+    return f"{round(ratio, -digits):,.0f}"
+
+
+def _changes(new, old):
+    """Per target, ``new`` against ``old``: "13 and 28 times lower"."""
+    words = [
+        ("lower", _times(o / n)) if n <= o else ("higher", _times(n / o))
+        for n, o in zip(new, old)
+    ]
+    if len({way for way, _ in words}) == 1:
+        return f"{' and '.join(r for _, r in words)} times {words[0][0]}"
+    return " and ".join(f"{r} times {way}" for way, r in words)
+
+
+def _value(v, t):
+    return f"{v:.3g} {UNITS[t]}"
+
+
+def _pair(means, prefix="val_rmse_"):
+    """The targets' values of one condition: "0.702 kg and 0.214 kg m^2"."""
+    return " and ".join(_value(means[prefix + t], t) for t in TARGETS)
+
+
+def _rmses(means):
+    return [means[f"val_rmse_{t}"] for t in TARGETS]
+
+
+def _condition_means(rows):
+    """Mean validation RMSE and floor per (network, features, training, test)."""
+    columns = [f"{p}val_rmse_{t}" for p in ("", "mean_") for t in TARGETS]
+    keys = ["network", "features", "training", "test_robots"]
+    means = rows.groupby(keys)[columns].mean()
+    return {k: v for k, v in means.iterrows() if np.isfinite(v.to_numpy()).all()}
+
+
+def _floor_note(means):
+    """Where an error is no better than predicting the training mean."""
+    worse = [
+        f"{t} ({_value(means[f'mean_val_rmse_{t}'], t)})"
+        for t in TARGETS
+        if means[f"val_rmse_{t}"] >= means[f"mean_val_rmse_{t}"]
+    ]
+    if not worse:
+        return ""
+    return f", no better than predicting the mean on {' and '.join(worse)}"
+
+
+def _mismatch_finding(network, ref, mis, rnd):
+    ratios = " and ".join(_times(m / r) for m, r in zip(_rmses(mis), _rmses(ref)))
+    return (
+        f"Paper features: trained on nominal robots, {network}'s validation RMSE "
+        f"on mismatched robots is {_pair(mis)}, {ratios} times its RMSE on nominal "
+        f"robots ({_pair(ref)}){_floor_note(mis)}; randomising the constants in "
+        f"training brings it to {_pair(rnd)}, "
+        f"{_changes(_rmses(rnd), _rmses(mis))}."
+    )
+
+
+def _rich_finding(network, n_features, mis, rnd, paper_rnd):
+    return (
+        f"Rich features ({n_features}): on mismatched robots, {network} trained on "
+        f"nominal robots errs by {_pair(mis)}; trained with randomised constants "
+        f"by {_pair(rnd)}, {_changes(_rmses(rnd), _rmses(paper_rnd))} than with "
+        "the paper's features."
+    )
+
+
+def robustness_findings(trials):
+    """The section's sentences, from the mean RMSE of each condition.
+
+    Per network: what the mismatch does to the nominal-trained network and
+    what randomised training recovers, on the paper's features; then the
+    rich features against the paper's. A sentence whose conditions did not
+    all give finite errors is left out.
+    """
+    rows = robustness_rows(trials)
+    if rows.empty:
+        return []
+    means = _condition_means(rows)
+    out = []
+    for network in robustness.NETWORKS:
+        ref, mis, rnd = (
+            means.get((network, "paper", *c)) for c in robustness.CONDITIONS
+        )
+        if ref is None or mis is None or rnd is None:
+            continue
+        out.append(_mismatch_finding(network, ref, mis, rnd))
+        rich_mis = means.get((network, "rich", "nominal", "mismatched"))
+        rich_rnd = means.get((network, "rich", "randomised", "mismatched"))
+        if rich_mis is not None and rich_rnd is not None:
+            n_features = int(rows[rows.features == "rich"].n_features.max())
+            out.append(_rich_finding(network, n_features, rich_mis, rich_rnd, rnd))
+    return out
 
 
 # --------------------------------------------------------------------- render

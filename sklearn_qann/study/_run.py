@@ -22,12 +22,13 @@ from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from . import _figures, _report
-from ._config import StudyError, make_settings
+from ._config import StudyError, differing_settings, make_settings
 from ._pipeline import (
     default_search_space,
     fitted_network,
     make_identification_pipeline,
 )
+from ._robustness import MISMATCH, plan_robustness
 from ._trials import (
     RecordStore,
     derived_seeds,
@@ -94,8 +95,8 @@ def _claim_folder(out, settings, fresh):
     if os.path.exists(config):
         with open(config) as f:
             old = json.load(f).get("settings")
-        if old != settings and not fresh:
-            changed = [k for k in settings if old is None or old.get(k) != settings[k]]
+        changed = differing_settings(old, settings)
+        if changed and not fresh:
             raise StudyError(
                 f"out: {out!r} holds another study (different {', '.join(changed)}); "
                 "pass --fresh (fresh=True) to replace it, or choose another --out."
@@ -219,6 +220,8 @@ def run_study(
     n_iterations=None,
     noise_mm=None,
     noise_trials=None,
+    robustness_robots=None,
+    robustness_trials=None,
     protocols=None,
     seed=None,
     n_jobs=None,
@@ -234,7 +237,10 @@ def run_study(
     networks are trained in paired trials, each with its own seed and its own
     randomised train/validation split, under both protocols; then on the
     paper's 50/21 grid split; then in a sensor-noise sweep beside least
-    squares. The report compares QANN with CANN over the trials.
+    squares; then, on robots whose tyres and damping are not the nominal
+    ones, trained on nominal robots against trained with randomised
+    constants (the robustness section). The report compares QANN with CANN
+    over the trials.
 
     Every finished search and trial is saved when it ends: rerunning the same
     study into the same folder skips them and writes identical
@@ -255,6 +261,12 @@ def run_study(
         The noise sweep's position-noise levels in mm (preset: 0, 0.1, 1, 5).
     noise_trials : int, default=None
         Trials per noise level (at most ``n_trials``).
+    robustness_robots : (int, int), default=None
+        The robustness section's training and test robots per trial
+        (preset: 200, 100; paper: 1000, 200).
+    robustness_trials : int, default=None
+        The robustness section's trials (preset: 3; paper: 5); 0 leaves the
+        section out.
     protocols : {"both", "paper", "standardised"} or list, default=None
         Which protocols (preset: both).
     seed : int, default=None
@@ -277,8 +289,9 @@ def run_study(
     result : Bunch
         ``trials`` (the DataFrame of ``trials.csv``), ``searches``,
         ``comparisons`` (one dict per split, protocol and target),
-        ``verdicts`` (their sentences), ``settings``, ``report`` (the path
-        of report.md), ``figures`` (paths) and ``seconds``.
+        ``verdicts`` (their sentences), ``robustness`` (the robustness
+        section's sentences), ``settings``, ``report`` (the path of
+        report.md), ``figures`` (paths) and ``seconds``.
 
     Raises
     ------
@@ -297,6 +310,8 @@ def run_study(
         n_iterations=n_iterations,
         noise_mm=noise_mm,
         noise_trials=noise_trials,
+        robustness_robots=robustness_robots,
+        robustness_trials=robustness_trials,
         protocols=protocols,
         seed=seed,
     )
@@ -325,6 +340,7 @@ def run_study(
             )
             tuned = {k: {s["param"]: s["best_value"]} for k, s in searches.items()}
             tasks = plan_trials(settings, data, tuned)
+            tasks += plan_robustness(settings, tuned)
             records = _run_trials(tasks, store, n_jobs, progress)
     finally:
         if client is not None:
@@ -356,11 +372,16 @@ def _write_outputs(out, settings, searches, tasks, records, start, echo, progres
         _report.to_html(blocks, out, "sklearn-qann study"),
     )
     verdicts = [c["verdict"] for c in comps]
+    findings = _report.robustness_findings(trials)
     seconds = time.perf_counter() - start
     if progress:
         echo("")
         for line in verdicts:
             echo(line)
+        if findings:
+            echo("\nRobustness to constants the identifier does not know:")
+            for line in findings:
+                echo(line)
         echo(
             f"\nReport: {os.path.join(out, 'report.md')} (and report.html); "
             f"{len(records)} trial fits, {seconds:.0f} s."
@@ -370,6 +391,7 @@ def _write_outputs(out, settings, searches, tasks, records, start, echo, progres
         searches=searches,
         comparisons=comps,
         verdicts=verdicts,
+        robustness=findings,
         settings=settings,
         report=os.path.join(out, "report.md"),
         figures=figures,
@@ -398,6 +420,8 @@ def _draw(out, settings, searches, trials, details):
     figures["swarm"] = _figures.swarm(searches, path("swarm.png"))
     figures["trials"] = _figures.trial_distributions(trials, path("trials.png"))
     figures["noise"] = _figures.noise_sweep(trials, path("noise_sweep.png"))
+    if not _report.robustness_rows(trials).empty:
+        figures["robustness"] = _figures.robustness(trials, path("robustness.png"))
     return figures
 
 
@@ -482,13 +506,21 @@ def _blocks(settings, searches, trials, comps, figures, records):
             "p",
             (
                 "Position noise of the given sd on every sample. Networks: trained and "
-                "validated on noisy features; least squares "
-                "(identify_least_squares, Savitzky-Golay window tuned to the noise) on "
-                "the validation robots' logs with the very same noise."
+                "validated on noisy features. Least squares (identify_least_squares, "
+                "Savitzky-Golay window tuned to the noise) on the validation robots' "
+                "logs with the very same noise, twice: 'least squares (true forces: "
+                "oracle)' is given the simulation's generalised forces, tyre forces "
+                "included, computed from the true state; no robot measures them, so "
+                "it is an oracle no robot can run. 'least squares (logged commands)' "
+                "rebuilds the forces from the logged drive force and steering angle "
+                "through the tyre model at the measured velocities, as a robot's log "
+                "allows; with the tyres known exactly here, its extra error is the "
+                "measurement noise in those velocities."
             ),
         ),
         ("table", _report.noise_table(trials)),
         ("fig", rel["noise"], "Validation RMSE against sensor noise"),
+        *_robustness_blocks(settings, trials, rel),
         ("h", 2, "Fit health"),
         (
             "p",
@@ -512,8 +544,73 @@ def _blocks(settings, searches, trials, comps, figures, records):
                 "figures/: the PNG figures",
                 f"fit time of the searches: {sum(x['seconds'] for x in searches.values()):.0f} s; "
                 f"of the {len(records)} trial fits: {sum(r['seconds'] for r in records):.0f} s "
-                "(CPU-seconds over the workers)",
+                f"(CPU-seconds over the workers), {_robustness_seconds(records)}",
             ],
         ),
     ]
     return blocks
+
+
+def _robustness_seconds(records):
+    """The robustness section's share of the trial fits' time, in words."""
+    own = [r for r in records if r["key"].startswith("robustness_")]
+    return (
+        f"of which the robustness section's {len(own)} tasks, simulations "
+        f"included: {sum(r['seconds'] for r in own):.0f} s"
+    )
+
+
+def _factor_ranges():
+    """:data:`MISMATCH` in words, grouped by range."""
+    groups = {}
+    for name, span in MISMATCH.items():
+        groups.setdefault(span, []).append(name)
+    return "; ".join(
+        f"{', '.join(names)} each x U[{low:g}, {high:g}]"
+        for (low, high), names in groups.items()
+    )
+
+
+def _robustness_blocks(settings, trials, rel):
+    """The robustness section: its text, table, sentences and figure."""
+    if _report.robustness_rows(trials).empty:
+        return []
+    n_train, n_test = settings["robustness_robots"]
+    tuned = "standardised" in settings["protocols"]
+    return [
+        ("h", 2, "Robustness: constants the identifier does not know"),
+        (
+            "p",
+            (
+                "Every robot above has the nominal constants except mass and inertia; "
+                "a real robot's tyres and damping are not known that well. Here the "
+                "test robots are mismatched: each constant drawn apart, as a factor "
+                f"of its nominal value ({_factor_ranges()}). Each network, under the "
+                "standardised protocol (StandardScaler on features and targets, "
+                "L-BFGS, "
+                + (
+                    "the L2 penalty the swarm tuned for that protocol"
+                    if tuned
+                    else "its default L2 penalty"
+                )
+                + f"), is trained on {n_train} robots with the nominal constants, or "
+                "on the same robots with constants drawn like the test robots' "
+                f"(randomised training), and tested on {n_test} mismatched robots; "
+                "the nominal-trained network on the same test robots with nominal "
+                "constants is the reference. Paper features: the 20-window position "
+                "RMSE; rich: along-track, cross-track and heading error, the mean "
+                "and the RMS of each per window. All features are noise-free: the "
+                "point is the mismatch, not the noise. "
+                f"{settings['robustness_trials']} trials, each with robots and a "
+                "seed of its own, shared by its conditions; mean ± sd over the "
+                "trials, bias = mean of predicted - true."
+            ),
+        ),
+        ("table", _report.robustness_table(trials)),
+        ("list", _report.robustness_findings(trials)),
+        (
+            "fig",
+            rel["robustness"],
+            "Validation RMSE per condition: nominal against randomised training",
+        ),
+    ]

@@ -31,6 +31,12 @@ from ._pipeline import fitted_network, make_identification_pipeline
 TARGETS = ("mass", "inertia")
 UNITS = {"mass": "kg", "inertia": "kg m^2"}
 MASS_RANGE, INERTIA_RANGE = (5.0, 20.0), (0.1, 0.25)
+#: The noise sweep's least-squares rows: network code -> the forces it is
+#: given (``identify_least_squares(forces=...)``) and its label.
+LEAST_SQUARES = {
+    "LS": ("true", "least squares (true forces: oracle)"),
+    "LS-cmd": ("commands", "least squares (logged commands)"),
+}
 
 
 def seed_of(seed, *keys):
@@ -50,6 +56,9 @@ def derived_seeds(settings):
         "search_network": seed_of(seed, "search-net"),
         "swarm": {p: seed_of(seed, "swarm", p) for p in settings["protocols"]},
         "trials": [seed_of(seed, "trial", j) for j in range(settings["n_trials"])],
+        "robustness": [
+            seed_of(seed, "robustness", j) for j in range(settings["robustness_trials"])
+        ],
     }
 
 
@@ -129,8 +138,9 @@ def plan_trials(settings, data, tuned):
     ``"random"`` (randomised splits, both protocols), ``"50/21"`` (the grid
     split, seed varies) and ``"noise"`` (one task per noise level and trial:
     it simulates the pool with that noise and fits both networks, under the
-    standardised protocol when it runs, else the paper's, with least squares
-    on the same measurements).
+    standardised protocol when it runs, else the paper's, with both
+    least-squares variants of :data:`LEAST_SQUARES` on the same
+    measurements).
     """
     seed, epochs = settings["seed"], settings["epochs"]
     pool, F_pool = data["pool"]
@@ -192,7 +202,8 @@ def plan_trials(settings, data, tuned):
             add(
                 "noise",
                 protocol,
-                "QANN+CANN+LS",
+                # Named by its rows: a record from before LS-cmd is refitted.
+                "+".join(["QANN", "CANN", *LEAST_SQUARES]),
                 trial,
                 noise_mm,
                 pool=pool,
@@ -205,6 +216,8 @@ def plan_trials(settings, data, tuned):
 
 def task_key(task):
     kind = task["kind"].replace("/", "-")
+    if "features" in task:  # the robustness section's feature set
+        kind = f"{kind}_{task['features']}"
     return (
         f"{kind}_{task['protocol']}_{task['network']}"
         f"_noise{task['noise_mm']:g}_trial{task['trial']:03d}"
@@ -311,18 +324,28 @@ def _noise_trial(task):
             F[va],
         )
         rows.append(row)
-    window, order = least_squares_window(task["noise_mm"])
-    est = identify_least_squares(result, window_length=window, polyorder=order)
-    pred = np.column_stack([est.mass, est.inertia])[va]
-    row = _base_row(task, "LS", "-", 0, len(va))
-    row.update(error="", window_length=window)
-    for t, v, f in zip(
-        TARGETS, _rmse(pool[va], pred), _rmse(pool[va], pool[tr].mean(0))
-    ):
-        row[f"val_rmse_{t}"] = float(v)
-        row[f"mean_val_rmse_{t}"] = float(f)
-    rows.append(row)
+    rows += _least_squares_rows(task, result)
     return rows, None
+
+
+def _least_squares_rows(task, result):
+    """One row per least-squares variant, on the validation robots' logs."""
+    pool, tr, va = task["pool"], task["train_index"], task["val_index"]
+    window, order = least_squares_window(task["noise_mm"])
+    floor = _rmse(pool[va], pool[tr].mean(0))
+    rows = []
+    for network, (forces, _) in LEAST_SQUARES.items():
+        est = identify_least_squares(
+            result, window_length=window, polyorder=order, forces=forces
+        )
+        pred = np.column_stack([est.mass, est.inertia])[va]
+        row = _base_row(task, network, "-", 0, len(va))
+        row.update(error="", window_length=window, forces=forces)
+        for t, v, f in zip(TARGETS, _rmse(pool[va], pred), floor):
+            row[f"val_rmse_{t}"] = float(v)
+            row[f"mean_val_rmse_{t}"] = float(f)
+        rows.append(row)
+    return rows
 
 
 def run_task(task):
@@ -334,6 +357,11 @@ def run_task(task):
         warnings.simplefilter("ignore", ConvergenceWarning)
         if task["kind"] == "noise":
             rows, details = _noise_trial(task)
+        elif task["kind"] == "robustness":
+            # Imported here: the section builds on this module's helpers.
+            from ._robustness import robustness_trial
+
+            rows, details = robustness_trial(task)
         else:
             row, details = fit_network(
                 task,

@@ -12,6 +12,8 @@ from contextlib import redirect_stdout
 
 import numpy as np
 import pytest
+from sklearn.base import clone
+from sklearn.datasets import load_iris
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.neural_network import MLPRegressor
 
@@ -257,3 +259,108 @@ def test_max_fun_bounds_lbfgs(data):
     for model in pair(solver="lbfgs", max_fun=10, max_iter=1000):
         assert fit_recording(model, X, y)
         assert model.n_iter_ <= 10
+
+
+# --------------------------------------------------------------------------- #
+# n_iter_no_change=np.inf switches the stopping rule off
+# --------------------------------------------------------------------------- #
+
+
+@pytest.mark.parametrize("early_stopping", [False, True])
+@pytest.mark.parametrize("solver", ITERATIVE)
+def test_n_iter_no_change_inf_trains_max_iter_epochs(solver, early_stopping, data):
+    X, y = data
+    # tol=10: every epoch counts as "no improvement", so a finite
+    # n_iter_no_change stops both estimators after n_iter_no_change + 2
+    # epochs (the first improves on the initial best).
+    for n_iter_no_change, n_iter in ((3, 5), (np.inf, 25)):
+        mlp, cann = pair(
+            solver=solver,
+            tol=10.0,
+            max_iter=25,
+            n_iter_no_change=n_iter_no_change,
+            early_stopping=early_stopping,
+        )
+        for model in (mlp, cann):
+            caught = fit_recording(model, X, y)
+            at_max_iter = [w for w in caught if "aximum iterations" in str(w.message)]
+            assert model.n_iter_ == n_iter, (type(model).__name__, n_iter_no_change)
+            assert bool(at_max_iter) == (n_iter_no_change == np.inf)
+            assert model.get_params()["n_iter_no_change"] == n_iter_no_change
+        np.testing.assert_allclose(cann.loss_curve_, mlp.loss_curve_, rtol=1e-8)
+
+
+@pytest.mark.parametrize("Regressor", [CANNRegressor, QANNRegressor])
+@pytest.mark.parametrize("solver", ["gd", "lbfgs"])
+def test_n_iter_no_change_inf_in_our_other_solvers(Regressor, solver, data):
+    # 'gd' is ours alone, and MLPRegressor's 'lbfgs' has no rule on the loss
+    # to switch off (it hands tol to L-BFGS-B): ours stops on its relative
+    # rule with a finite n_iter_no_change, and trains on with np.inf.
+    X, y = data
+    stops = Regressor(solver=solver, tol=10.0, max_iter=25, n_iter_no_change=3)
+    runs = clone(stops).set_params(n_iter_no_change=np.inf)
+    fit_recording(stops, X, y)
+    assert fit_recording(runs, X, y)  # unconverged at max_iter: warns
+    assert stops.n_iter_ < 25
+    assert runs.n_iter_ == 25
+
+
+def test_n_iter_no_change_inf_in_a_population(data):
+    # The compiled population loops ('gd' and 'lbfgs') take the same rule.
+    X, y = data
+    for solver in ("gd", "lbfgs"):
+        net = QANNRegressor(
+            solver=solver, tol=10.0, max_iter=25, n_iter_no_change=np.inf
+        )
+        candidates = [{"alpha": a} for a in (1e-4, 1e-3)]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            fits = net.fit_population(X, y, candidates)
+        assert [f.n_iter_ for f in fits] == [25, 25], solver
+
+
+@pytest.mark.parametrize("value", [0, -np.inf, 2.5, "inf"])
+def test_n_iter_no_change_must_be_a_positive_int_or_inf(value, data):
+    X, y = data
+    for model in pair(n_iter_no_change=value):
+        with pytest.raises(
+            ValueError,
+            match=r"'n_iter_no_change' parameter of \w+ must be an int in the "
+            r"range \[1, inf\) or a float among \{inf\}",
+        ):
+            model.fit(X, y)
+
+
+# --------------------------------------------------------------------------- #
+# scikit-learn's own test, run against the networks
+# --------------------------------------------------------------------------- #
+
+X_iris, y_iris = load_iris(return_X_y=True)
+
+
+@pytest.mark.parametrize("MLPEstimator", [CANNRegressor, QANNRegressor])
+@pytest.mark.parametrize("solver", ["sgd", "adam", "lbfgs", "gd"])
+def test_mlp_warm_start_no_convergence(MLPEstimator, solver):
+    """Check that we stop the number of iteration at `max_iter` when warm starting.
+
+    Ported from scikit-learn's sklearn/neural_network/tests/test_mlp.py
+    (non-regression test for scikit-learn issue 24764), with the networks in
+    place of MLPClassifier / MLPRegressor and the package's 'gd' added.
+    """
+    model = MLPEstimator(
+        solver=solver,
+        warm_start=True,
+        early_stopping=False,
+        max_iter=10,
+        n_iter_no_change=np.inf,
+        random_state=0,
+    )
+
+    with pytest.warns(ConvergenceWarning):
+        model.fit(X_iris, y_iris)
+    assert model.n_iter_ == 10
+
+    model.set_params(max_iter=20)
+    with pytest.warns(ConvergenceWarning):
+        model.fit(X_iris, y_iris)
+    assert model.n_iter_ == 20

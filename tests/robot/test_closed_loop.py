@@ -17,6 +17,7 @@ from sklearn_qann.robot import (
     simulate,
 )
 from sklearn_qann.robot._closed_loop import loop_constants
+from sklearn_qann.robot._params import RobotTable
 
 SHORT = Path([Line(1.0), Arc(0.8, np.pi / 2, speed=1.5), Line(1.0)], speed=1.0)
 ROBOTS = np.column_stack(
@@ -117,15 +118,17 @@ def test_simulate_and_transform_agree_exactly():
 def _worst(mass, inertia, path, dt):
     """The largest squared error per robot, on the route ``_COMPILED_LOOP`` picks."""
     tables = _simulator._reference_tables(path, dt, 4)
-    params, ctrl = RobotParams(), PDController()
+    ctrl = PDController()
+    # Unchecked values on purpose: a NaN mass must reach the loops.
+    table = RobotTable(RobotParams(), len(mass), {"mass": mass, "inertia": inertia})
     if _simulator._runs_compiled(ctrl):
         per_window = tables[0] // 4
         return _simulator._integrate_compiled(
-            mass, inertia, tables, params, ctrl, dt, per_window, None, False
+            table, tables, ctrl, dt, per_window, None, False
         )[1]
     windows = _simulator._ErrorWindows(*tables, 4, len(mass), None)
     observe = lambda k, y: windows.add(k, y[0], y[1])  # noqa: E731
-    _simulator._integrate(mass, inertia, tables, params, ctrl, dt, observe)
+    _simulator._integrate(table, tables, ctrl, dt, observe)
     return windows.worst
 
 
@@ -173,7 +176,16 @@ def test_other_control_laws_take_the_numpy_batch(monkeypatch):
 
 def test_loop_constants_layout():
     params, ctrl = RobotParams(lf=0.25, speed_eps=0.1), PDController(k_cross=1.3)
-    k = loop_constants(params, ctrl)
-    assert k.dtype == np.float64 and k.shape == (16,)
-    assert k[9] == params.speed_eps**2 and k[10] == params.wheelbase
-    assert k[0] == 0.25 and k[13] == 1.3
+    table = RobotTable(
+        params, 2, {"mass": np.array([5.0, 10.0]), "drive_lag": np.array([0.0, 0.02])}
+    )
+    k = loop_constants(table, ctrl)
+    assert k.dtype == np.float64 and k.shape == (2, 20)
+    assert (k[:, 9] == params.speed_eps**2).all() and (
+        k[:, 10] == params.wheelbase
+    ).all()
+    assert (k[:, 0] == 0.25).all() and (k[:, 13] == 1.3).all()
+    assert k[:, 16].tolist() == [0.0, 0.02] and (k[:, 17] == 0.0).all()
+    assert np.isinf(k[:, 18:]).all()  # no friction limit
+    k = loop_constants(RobotTable(params.replace(tyre_friction=0.5), 1), ctrl)
+    assert k[0, 18] == 0.5 * (12.5 * 9.81 * 0.2 / 0.45)

@@ -115,3 +115,85 @@ def test_paper_split_bad_kind():
         ValueError, match=r"kind must be '1000/100' or '50/21', got '80/20'"
     ):
         make_paper_splits("80/20")
+
+
+def test_ranges_draw_any_field():
+    data = make_robot_dataset(
+        12,
+        # A lag is 0 or at least the step dt = 0.01 s.
+        ranges={"cornering_front": (80.0, 120.0), "drive_lag": (0.01, 0.03)},
+        random_state=0,
+        simulator=SHORT,
+    )
+    assert data.target_names == ["mass", "inertia", "cornering_front", "drive_lag"]
+    assert data.target.shape == (12, 4)
+    assert data.target[:, 2].min() >= 80 and data.target[:, 2].max() <= 120
+    assert data.target[:, 3].min() >= 0.01 and data.target[:, 3].max() <= 0.03
+    assert "cornering_front in [80.0, 120.0]" in data.DESCR
+    frame = pd.DataFrame(data.target, columns=data.target_names)
+    np.testing.assert_array_equal(data.data, SHORT.transform(frame))
+    # Mass, inertia and the noise seed are drawn first: an extra range leaves them.
+    plain = make_robot_dataset(12, random_state=0, simulator=SHORT)
+    np.testing.assert_array_equal(data.target[:, :2], plain.target)
+    assert not np.array_equal(data.data, plain.data)
+
+
+def test_ranges_may_hold_mass_and_inertia():
+    kw = dict(random_state=3, noise_std=0.001, return_X_y=True, simulator=SHORT)
+    a = make_robot_dataset(10, mass_range=(6, 7), inertia_range=(0.2, 0.21), **kw)
+    b = make_robot_dataset(10, ranges={"mass": (6, 7), "inertia": (0.2, 0.21)}, **kw)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_ranges_as_frame_and_in_the_splits():
+    ranges = {"viscous_yaw": (0.0, 0.1)}
+    X, y = make_robot_dataset(
+        6,
+        ranges=ranges,
+        random_state=0,
+        as_frame=True,
+        return_X_y=True,
+        simulator=SHORT,
+    )
+    assert list(y.columns) == ["mass", "inertia", "viscous_yaw"]
+    X_train, X_test, y_train, y_test = make_paper_splits(
+        "50/21", ranges=ranges, simulator=SHORT, random_state=0
+    )
+    assert y_train.shape == (50, 3) and y_test.shape == (21, 3)
+    assert len(np.unique(y_train[:, 2])) == 50  # drawn per robot
+    assert sorted(np.unique(y_train[:, 0])) == pytest.approx(np.linspace(5, 20, 10))
+    X_train, X_test, y_train, y_test = make_paper_splits(
+        "1000/100", ranges={"tyre_friction": (0.6, 1.0)}, simulator=SHORT
+    )
+    assert y_train.shape == (1000, 3) and (y_test[:, 2] >= 0.6).all()
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(ranges={"speed": (1, 2)}), r"ranges has unknown field\(s\) \['speed'\]"),
+        (
+            dict(mass_range=(5, 6), ranges={"mass": (5, 6)}),
+            r"The mass range is given twice",
+        ),
+        (
+            dict(ranges={"cornering_front": (0, 100)}),
+            r"ranges\['cornering_front'\] must satisfy 0 < low <= high",
+        ),
+        (
+            dict(ranges={"viscous_sway": (-1, 5)}),
+            r"ranges\['viscous_sway'\] must satisfy 0 <= low <= high",
+        ),
+        (
+            dict(ranges={"tyre_friction": (0.8, np.inf)}),
+            r"ranges\['tyre_friction'\] must satisfy 0 < low <= high \(finite\)",
+        ),
+        (dict(ranges={"lf": 0.2}), r"ranges\['lf'\] must be a pair \(low, high\)"),
+        (dict(ranges=[("lf", (0.1, 0.2))]), r"ranges must be a dict"),
+    ],
+)
+def test_invalid_ranges(kwargs, match):
+    err = TypeError if isinstance(kwargs.get("ranges"), list) else ValueError
+    with pytest.raises(err, match=match):
+        make_robot_dataset(3, simulator=SHORT, **kwargs)

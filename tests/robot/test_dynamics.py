@@ -115,3 +115,58 @@ def test_rk4_passes_half_step_indices():
         observe=lambda k, y: recorded.append((k, y[0])),
     )
     assert recorded == [(0, 0.0), (1, 0.5), (2, 1.0), (3, 1.5)] and y[0] == 1.5
+
+
+def test_lagged_state_without_lag_is_the_six_state_model():
+    from sklearn_qann.robot._params import RobotTable
+
+    rng = np.random.default_rng(3)
+    st = rng.normal(size=(6, 4))
+    st[3] += 1.5
+    ctrl = rng.normal(size=(2, 4)) * [[10.0], [0.2]]
+    m, iz = rng.uniform(5, 20, 4), rng.uniform(0.1, 0.25, 4)
+    lags = {"drive_lag": np.array([0.0, 0.02, 0.0, 0.05])}
+    table = RobotTable(RobotParams(), 4, {"mass": m, "inertia": iz, **lags})
+    lagged = np.vstack([st, rng.normal(size=(2, 4))])
+    d8 = plant_rhs(0.0, lagged, ctrl, m, iz, table)
+    d6 = plant_rhs(0.0, st, ctrl, m, iz, RobotParams())
+    # Robots 0 and 2 have no lag: their command acts, to the bit.
+    np.testing.assert_array_equal(d8[:6, [0, 2]], d6[:, [0, 2]])
+    assert (d8[6:, [0, 2]] == 0).all() and (d8[7] == 0).all()
+    np.testing.assert_array_equal(
+        d8[6, [1, 3]], (ctrl[0, [1, 3]] - lagged[6, [1, 3]]) / lags["drive_lag"][[1, 3]]
+    )
+    # With lag the plant feels the actuator's force, not the command.
+    np.testing.assert_array_equal(
+        d8[3, [1]],
+        plant_rhs(
+            0.0,
+            st[:, [1]],
+            np.array([[lagged[6, 1]], [ctrl[1, 1]]]),
+            m[[1]],
+            iz[[1]],
+            RobotParams(),
+        )[3],
+    )
+    with pytest.raises(ValueError, match="An actuator lag needs the 8-row state"):
+        plant_rhs(0.0, st, ctrl, m, iz, table)
+
+
+def test_friction_limit_in_the_body_forces():
+    p = RobotParams(tyre_friction=0.6)
+    st = _state(u=1.0, v=0.3, r=1.0)
+    ctrl = np.array([[5.0], [0.4]])
+    f_lin = body_forces(st, ctrl, RobotParams())
+    f = body_forces(st, ctrl, p, mass=8.0)
+    for key, load in (("Fyf", 8.0 * 9.81 * p.lr), ("Fyr", 8.0 * 9.81 * p.lf)):
+        limit = 0.6 * load / p.wheelbase
+        lin = f_lin[key][0]
+        assert f[key][0] == pytest.approx(lin / np.sqrt(1 + (lin / limit) ** 2))
+        assert abs(f[key][0]) < min(abs(lin), limit)
+    # params.mass is the default load; inf friction is the linear tyre to the bit.
+    np.testing.assert_array_equal(
+        body_forces(st, ctrl, p)["Fyf"], body_forces(st, ctrl, p, mass=12.5)["Fyf"]
+    )
+    np.testing.assert_array_equal(
+        body_forces(st, ctrl, RobotParams(), mass=8.0)["Fyf"], f_lin["Fyf"]
+    )

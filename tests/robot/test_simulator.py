@@ -67,7 +67,7 @@ def test_feature_names_and_pandas_output():
     )
     assert list(sim.feature_names_in_) == ["mass", "inertia"]
     with pytest.raises(
-        ValueError, match=r"input_features must be \['mass', 'inertia'\]"
+        ValueError, match=r"input_features must have the columns \['mass', 'inertia'\]"
     ):
         CarLikeRobotSimulator().get_feature_names_out(["a", "b"])
 

@@ -626,10 +626,9 @@ def test_keyboard_interrupt_keeps_best_so_far(data, interrupting, tmp_path):
     ).fit(X, y)
     assert full.cv_results_["params"][:8] == search.cv_results_["params"]
     # The checkpoint holds the last finished step.
-    import pickle
+    from sklearn_qann.search import _checkpoint
 
-    with open(path, "rb") as f:
-        assert pickle.load(f)["swarm"]["n_steps"] == 2
+    assert _checkpoint.load(path)["swarm"]["n_steps"] == 2
 
 
 def test_keyboard_interrupt_in_the_first_step_is_reraised(data, interrupting):

@@ -1,0 +1,73 @@
+"""Identifiers shared by the identify tests: trained once per session."""
+
+import numpy as np
+import pytest
+
+from sklearn_qann.identify import (
+    RobotConfig,
+    RobotIdentifier,
+    config_to_toml,
+    save_identifier,
+)
+from sklearn_qann.identify._config import NOMINAL_RANGES
+from sklearn_qann.robot import simulate
+
+#: Every constant but mass and inertia known exactly, the paper's features.
+NOMINAL = RobotConfig(ranges=NOMINAL_RANGES, features="paper")
+
+
+@pytest.fixture(scope="session")
+def small_identifier():
+    """A quick identifier: enough for the interface, not for accuracy."""
+    return RobotIdentifier(
+        config=NOMINAL,
+        n_robots=400,
+        n_calibration=100,
+        n_validation=50,
+        max_runs=5,
+        max_iter=300,
+        random_state=0,
+    ).fit()
+
+
+@pytest.fixture(scope="session")
+def small_identifier_file(small_identifier, tmp_path_factory):
+    file = tmp_path_factory.mktemp("identifier") / "small.skops"
+    save_identifier(small_identifier, file)
+    return file
+
+
+def _train(folder, name, *options):
+    """``sklearn-qann train`` as a user runs it: the file it writes."""
+    from sklearn_qann.study import main
+
+    file = folder / f"{name}.skops"
+    assert main(["train", "--out", str(file), *map(str, options)]) == 0
+    return file
+
+
+@pytest.fixture(scope="session")
+def nominal_identifier_file(tmp_path_factory):
+    """The default training of a robot whose other constants are known."""
+    folder = tmp_path_factory.mktemp("identifier")
+    config = folder / "nominal.toml"
+    config.write_text(config_to_toml(NOMINAL))
+    return _train(folder, "nominal", "--config", config)
+
+
+@pytest.fixture(scope="session")
+def default_identifier_file(tmp_path_factory):
+    """``sklearn-qann train`` with its defaults: tyres and damping unknown."""
+    return _train(tmp_path_factory.mktemp("identifier"), "default")
+
+
+@pytest.fixture(scope="session")
+def test_robots():
+    """200 robots drawn in the default ranges by the tests themselves."""
+    rng = np.random.default_rng(20261216)
+    mass, inertia = rng.uniform(5, 20, 200), rng.uniform(0.1, 0.25, 200)
+    runs = [
+        simulate(mass, inertia, noise_std=0.001, random_state=1000 + k)
+        for k in range(5)
+    ]
+    return np.column_stack([mass, inertia]), runs
