@@ -323,7 +323,15 @@ def _segment_from(item, i):
 
 def config_from_dict(doc):
     """A :class:`RobotConfig` from a parsed TOML document (a dict)."""
-    sections = ("robot", "controller", "path", "ranges", "identify", "log", "simulation")
+    sections = (
+        "robot",
+        "controller",
+        "path",
+        "ranges",
+        "identify",
+        "log",
+        "simulation",
+    )
     _known_keys(doc, sections, "the file")
     defaults = RobotConfig()
     params = _dataclass_from(RobotParams, _table(doc, "robot", "the file"), "robot")
@@ -413,8 +421,8 @@ def load_config(path):
 # ------------------------------------------------------------------ writing
 
 _ROBOT_UNITS = {
-    "mass": "kg (nominal; drawn per robot from [ranges])",
-    "inertia": "kg m^2, yaw (nominal; drawn per robot from [ranges])",
+    "mass": "kg",
+    "inertia": "kg m^2, yaw",
     "lf": "m, centre of mass to front axle",
     "lr": "m, centre of mass to rear axle",
     "cornering_front": "N/rad, front axle",
@@ -482,7 +490,8 @@ def config_to_toml(config):
         "# know of your robot; `sklearn-qann reference` writes the run it must execute.",
         "",
         "[robot]",
-        "# The dynamic bicycle model's constants.",
+        "# The dynamic bicycle model's constants. A constant with a range in",
+        "# [ranges] is drawn per robot instead: its value here is only nominal.",
     ]
     for f in fields(RobotParams):
         out.append(
@@ -533,7 +542,9 @@ def config_to_toml(config):
         "# What is identified (each one of [ranges]; the others are nuisances the",
         "# identifier is trained to be robust to), and from which features.",
         _line("targets", list(config.targets)),
-        _line("features", config.features, '"paper" (20 position RMSE) or "rich" (120)'),
+        _line(
+            "features", config.features, '"paper" (20 position RMSE) or "rich" (120)'
+        ),
         "",
         "[log]",
         _line(

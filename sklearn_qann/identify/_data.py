@@ -28,8 +28,8 @@ def draw_robots(config, n, random_state=None):
     >>> from sklearn_qann.identify import RobotConfig
     >>> from sklearn_qann.identify._data import draw_robots
     >>> robots = draw_robots(RobotConfig(), 3, random_state=0)
-    >>> list(robots), bool(((robots["mass"] >= 5) & (robots["mass"] <= 20)).all())
-    (['mass', 'inertia'], True)
+    >>> list(robots)[:3], bool(((robots["mass"] >= 5) & (robots["mass"] <= 20)).all())
+    (['mass', 'inertia', 'cornering_front'], True)
     """
     rng = check_random_state(random_state)
     return {name: rng.uniform(low, high, n) for name, (low, high) in config.ranges}

@@ -31,6 +31,10 @@ NETWORKS = {"CANN": CANNRegressor, "QANN": QANNRegressor}
 _RANGE_MARGIN = 0.1
 
 
+#: Hidden layers and L-BFGS iterations by default, per kind of features.
+_NETWORK_SIZES = {"paper": ((40,), 5000), "rich": ((20,), 3000)}
+
+
 class ExtrapolationWarning(UserWarning):
     """A log's features fall outside what the identifier was trained on."""
 
@@ -78,12 +82,16 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         Runs of each calibration robot: intervals are calibrated for 1 to
         ``max_runs`` combined runs (more runs use ``max_runs``' interval,
         which is then conservative).
-    hidden_layer_sizes : tuple of int, default=(40,)
-        The network's hidden layers. Twice the paper's 20 units: trained on
-        noisy features, the wider layer halves the part of the mass error
-        that a robot keeps from run to run, so combined runs gain more.
-    max_iter : int, default=5000
-        L-BFGS iterations at most.
+    hidden_layer_sizes : tuple of int or None, default=None
+        The network's hidden layers. ``None``: one layer of 40 units on the
+        20 paper features (twice the paper's 20: trained on noisy features,
+        the wider layer halves the part of the mass error that a robot keeps
+        from run to run, so combined runs gain more), of 20 units on the 120
+        rich features (about 900 and 2500 weights).
+    max_iter : int or None, default=None
+        L-BFGS iterations at most; ``None``: 5000 on the paper features,
+        3000 on the rich ones (where an iteration costs about six times
+        more and the fit has converged as far as the validation RMSE shows).
     random_state : int, RandomState instance or None, default=None
         Seeds the robots, the noise and the network.
     verbose : bool, default=False
@@ -133,8 +141,8 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         "n_calibration": [Interval(Integral, 10, None, closed="left")],
         "n_validation": [Interval(Integral, 0, None, closed="left")],
         "max_runs": [Interval(Integral, 1, None, closed="left")],
-        "hidden_layer_sizes": ["array-like"],
-        "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "hidden_layer_sizes": ["array-like", None],
+        "max_iter": [Interval(Integral, 1, None, closed="left"), None],
         "random_state": ["random_state"],
         "verbose": ["boolean"],
     }
@@ -150,8 +158,8 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         n_calibration=1000,
         n_validation=500,
         max_runs=10,
-        hidden_layer_sizes=(40,),
-        max_iter=5000,
+        hidden_layer_sizes=None,
+        max_iter=None,
         random_state=None,
         verbose=False,
     ):
@@ -168,11 +176,14 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         self.random_state = random_state
         self.verbose = verbose
 
-    def _make_network(self, seed):
+    def _make_network(self, features, seed):
+        hidden, max_iter = _NETWORK_SIZES[features]
+        if self.hidden_layer_sizes is not None:
+            hidden = tuple(self.hidden_layer_sizes)
         net = NETWORKS[self.network](
-            hidden_layer_sizes=tuple(self.hidden_layer_sizes),
+            hidden_layer_sizes=hidden,
             solver="lbfgs",
-            max_iter=self.max_iter,
+            max_iter=max_iter if self.max_iter is None else self.max_iter,
             random_state=seed,
         )
         return TransformedTargetRegressor(
@@ -231,7 +242,7 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
                 data[part] = (F, np.column_stack([robots[t] for t in config.targets]))
             bar.set_description(f"training the {self.network}")
             F, Y = data["train"]
-            network = self._make_network(int(seeds[3]))
+            network = self._make_network(config.features, int(seeds[3]))
             # One BLAS thread: small products run faster than with several.
             with threadpool_limits(1), warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)

@@ -252,13 +252,13 @@ def log_profiles(
     if heading_noise_std is not None:
         _check_scalar("heading_noise_std", heading_noise_std, 0.0, allow_zero=True)
     steps = _sample_steps(len(result.time) - 1, result.dt, sample_rate, 0.0, None)
-    t = result.time[steps]
-    n_checkpoints = result.features.shape[1]
-    end = result.time[-1]
     if features == "rich":
         return _rich_log_profiles(
             result, steps, noise_std, heading_noise_std, cumulative, random_state
         )
+    t = result.time[steps]
+    n_checkpoints = result.features.shape[1]
+    end = result.time[-1]
     error = result.desired_pose[None, steps, :2] - result.pose[:, steps, :2]
     if noise_std > 0:
         rng = check_random_state(random_state)
@@ -359,14 +359,15 @@ def tracking_error_profile(
     >>> features.shape, bool(np.allclose(features, reference, rtol=0.01))
     ((20,), True)
 
-    The rich features of the same log, named:
+    The rich features of the same log, named; the along- and cross-track
+    RMS make up the position RMSE:
 
     >>> from sklearn_qann.robot import feature_names
     >>> rich = tracking_error_profile(log, features="rich")
     >>> names = feature_names("rich")
-    >>> rich.shape, names[20]
-    ((120,), 'along_rms_00')
-    >>> bool(rich[20] > 0.01)  # the robot lags behind: m
+    >>> rich.shape, names[20], names[60]
+    ((120,), 'along_rms_00', 'cross_rms_00')
+    >>> bool(np.allclose(np.hypot(rich[20:40], rich[60:80]), features, rtol=1e-12))
     True
     """
     if not isinstance(log, pd.DataFrame):

@@ -276,11 +276,11 @@ def _features_chunk(
     return windows.features(cumulative)
 
 
-#: Robots whose trajectories the compiled rich route holds at once: a chunk
-#: needs the paper's memory plus about 5 MB (8 states, 3 noises and 3
-#: measured signals per step at dt=0.01), whatever chunk_size, and the
-#: recorded states stay in cache (256 robots cost 10-15 % more time on
-#: 1000).  Each robot's features do not depend on it, to the bit.
+#: Robots whose trajectories the compiled rich route holds at once (8 states,
+#: 3 noises and 3 measured signals per step, drawn per block): about 7 MB at
+#: dt=0.01 whatever chunk_size, and the recorded states stay in cache (blocks
+#: of 256 robots cost 10-15 % more time).  Each robot's features do not
+#: depend on it, to the bit.
 _RICH_BLOCK = 32
 
 
@@ -631,9 +631,9 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         trajectories: each window's squared error is summed as the
         integration goes (about 19 MB of noise per 1000 robots when
         ``noise_std > 0``, a few MB otherwise); ``features="rich"`` holds
-        the trajectories of 32 robots at a time besides (about 5 MB at
-        ``dt=0.01``). None: one chunk. The features do not depend on it, to
-        the bit.
+        the trajectories and the noise of 32 robots at a time instead
+        (about 7 MB at ``dt=0.01``, whatever ``chunk_size``). None: one
+        chunk. The features do not depend on it, to the bit.
     n_jobs : int or None, default=None
         Chunks simulated in parallel through joblib; under
         ``joblib.parallel_config(backend="dask")`` they run on a
@@ -654,7 +654,7 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
     ----------
     n_features_in_ : int
         The number of per-robot columns (2 for mass and inertia alone).
-    feature_names_in_ : ndarray of shape (n_features_in_,)
+    feature_names_in_ : ndarray of str
         Set when ``X`` is a DataFrame: ``'mass'``, ``'inertia'``, then its
         other fields in :class:`RobotParams`'s order, whatever the frame's.
 

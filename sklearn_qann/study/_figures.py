@@ -248,7 +248,7 @@ def robustness(trials, path):
     conditions = [(f, *c) for f in FEATURES for c in CONDITIONS]
     x = np.arange(len(conditions))
     width = 0.8 / len(NETWORKS)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
     for j, t in enumerate(TARGETS):
         ax = axes[j]
         for k, network in enumerate(NETWORKS):
@@ -266,9 +266,11 @@ def robustness(trials, path):
                 color=COLORS[network],
                 label=network,
             )
+        floor = rows[f"mean_val_rmse_{t}"].mean()
+        ax.axhline(floor, color="tab:red", ls="--", label="mean predictor")
         ax.set_xticks(
             x,
-            [f"{f}\n{tr} -> {te}" for f, tr, te in conditions],
+            [f"{f}\n{tr}\n-> {te}" for f, tr, te in conditions],
             fontsize=7,
         )
         ax.set(

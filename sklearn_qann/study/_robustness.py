@@ -39,6 +39,8 @@ MISMATCH = {
     "viscous_sway": (0.7, 1.3),
     "viscous_yaw": (0.7, 1.3),
 }
+#: How soon a task starts (higher first): these are the study's longest.
+PRIORITY = {"paper": 1, "rich": 2}
 #: (training robots, test robots) of each fit's rows: the nominal-trained
 #: network is also tested on nominal robots, the reference.
 CONDITIONS = (
@@ -117,6 +119,7 @@ def plan_robustness(settings, tuned):
                 "noise_mm": 0.0,
                 "epochs": settings["epochs"],
                 "details": False,
+                "priority": PRIORITY[features],
                 "params": {n: tuned.get((PROTOCOL, n), {}) for n in NETWORKS},
                 **robots,
             }

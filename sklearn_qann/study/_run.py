@@ -178,6 +178,9 @@ def _search(settings, data, protocol, network, store, work, n_jobs, progress):
 
 def _run_trials(tasks, store, n_jobs, progress):
     pending = [t for t in tasks if not store.has(t["key"])]
+    # The longest tasks start first, so that none trails alone at the end;
+    # the records are read back in the order of ``tasks``.
+    pending.sort(key=lambda t: -t.get("priority", 0))
     if pending:
         results = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
             joblib.delayed(run_task)(t) for t in pending
@@ -560,6 +563,10 @@ def _robustness_seconds(records):
     )
 
 
+def _count(n, noun):
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
 def _factor_ranges():
     """:data:`MISMATCH` in words, grouped by range."""
     groups = {}
@@ -601,9 +608,9 @@ def _robustness_blocks(settings, trials, rel):
                 "RMSE; rich: along-track, cross-track and heading error, the mean "
                 "and the RMS of each per window. All features are noise-free: the "
                 "point is the mismatch, not the noise. "
-                f"{settings['robustness_trials']} trials, each with robots and a "
-                "seed of its own, shared by its conditions; mean ± sd over the "
-                "trials, bias = mean of predicted - true."
+                f"{_count(settings['robustness_trials'], 'trial')}, each with "
+                "robots and a seed of its own, shared by its conditions; mean ± sd "
+                "over the trials, bias = mean of predicted - true."
             ),
         ),
         ("table", _report.robustness_table(trials)),

@@ -13,6 +13,7 @@ from sklearn_qann.identify import (
     RobotIdentifier,
     make_identifier,
 )
+from sklearn_qann.identify._config import NOMINAL_RANGES
 from sklearn_qann.robot import log_from_simulation, simulate
 
 
@@ -32,7 +33,7 @@ def test_fitted_attributes(small_identifier):
     assert ident.n_features_in_ == 20
     assert ident.calibration_scores_.shape == (5, 100, 2)
     assert ident.feature_range_.shape == (2, 20)
-    assert ident.config_ == RobotConfig()
+    assert ident.config_ == RobotConfig(ranges=NOMINAL_RANGES, features="paper")
     v = ident.validation_
     assert set(v) == {
         "n_robots",

@@ -3,7 +3,11 @@
 import pytest
 
 from sklearn_qann.study import PRESETS, StudyError
-from sklearn_qann.study._config import make_settings
+from sklearn_qann.study._config import (
+    ADDED_SETTINGS,
+    differing_settings,
+    make_settings,
+)
 
 
 def test_presets_hold_the_papers_settings_and_a_quick_one():
@@ -19,6 +23,11 @@ def test_presets_hold_the_papers_settings_and_a_quick_one():
     assert quick["noise_mm"] == [0.0, 0.1, 1.0, 5.0]
     assert quick["protocols"] == ["paper", "standardised"]
     assert set(PRESETS) == {"quick", "paper"}
+    # The robustness section: [training, test] robots and trials.
+    assert paper["robustness_robots"] == [1000, 200]
+    assert paper["robustness_trials"] >= 3
+    n_train, n_test = quick["robustness_robots"]
+    assert n_train < 1000 and n_test < 200 and 1 <= quick["robustness_trials"] <= 3
 
 
 def test_overrides_and_normalisation():
@@ -27,6 +36,20 @@ def test_overrides_and_normalisation():
     assert s["noise_mm"] == [0.0, 5.0]
     assert s["protocols"] == ["standardised"] and s["seed"] == 3
     assert make_settings(protocols="both")["protocols"] == ["paper", "standardised"]
+    s = make_settings(robustness_robots=(40, 20), robustness_trials=0)
+    assert s["robustness_robots"] == [40, 20] and s["robustness_trials"] == 0
+
+
+def test_a_folder_from_before_an_added_setting_is_no_other_study():
+    new = make_settings()
+    old = {k: v for k, v in new.items() if k not in ADDED_SETTINGS}
+    assert differing_settings(old, new) == []
+    assert differing_settings({**new, "robustness_trials": 1}, new) == [
+        "robustness_trials"
+    ]
+    assert differing_settings({**old, "n_trials": 2}, new) == ["n_trials"]
+    assert differing_settings({**new, "gone": 1}, new) == ["gone"]
+    assert differing_settings(None, new) == list(new)
 
 
 @pytest.mark.parametrize(
@@ -39,6 +62,15 @@ def test_overrides_and_normalisation():
         ({"noise_mm": []}, r"noise needs at least one level"),
         ({"protocols": "raw"}, r"protocol must be one of .* got 'raw'"),
         ({"seed": -2}, r"seed must be an integer >= 0, got -2"),
+        ({"robustness_trials": -1}, r"robustness_trials must be >= 0, got -1"),
+        ({"robustness_trials": True}, r"robustness_trials must be an integer >= 0"),
+        (
+            {"robustness_robots": [100]},
+            r"robustness_robots must be two integers >= 1 \(training and test "
+            r"robots\), got \[100\]",
+        ),
+        ({"robustness_robots": [100, 0]}, r"robustness_robots must be two integers"),
+        ({"robustness_robots": "100,50"}, r"robustness_robots must be two integers"),
         ({"bogus": 1}, r"unknown study setting 'bogus'"),
     ],
 )
