@@ -32,7 +32,7 @@ _RANGE_MARGIN = 0.1
 
 
 #: Hidden layers and L-BFGS iterations by default, per kind of features.
-_NETWORK_SIZES = {"paper": ((40,), 5000), "rich": ((20,), 3000)}
+_NETWORK_SIZES = {"paper": ((64,), 5000), "rich": ((20,), 3000)}
 
 
 class ExtrapolationWarning(UserWarning):
@@ -83,15 +83,15 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         ``max_runs`` combined runs (more runs use ``max_runs``' interval,
         which is then conservative).
     hidden_layer_sizes : tuple of int or None, default=None
-        The network's hidden layers. ``None``: one layer of 40 units on the
-        20 paper features (twice the paper's 20: trained on noisy features,
-        the wider layer halves the part of the mass error that a robot keeps
-        from run to run, so combined runs gain more), of 20 units on the 120
-        rich features (about 900 and 2500 weights).
+        The network's hidden layers. ``None``: one layer of 64 units on the
+        20 paper features (more than the paper's 20: trained on noisy
+        features, the wider layer shrinks the part of the mass error that a
+        robot keeps from run to run, so combined runs gain more), of 20
+        units on the 120 rich features (about 1500 and 2500 weights).
     max_iter : int or None, default=None
         L-BFGS iterations at most; ``None``: 5000 on the paper features,
-        3000 on the rich ones (where an iteration costs about six times
-        more and the fit has converged as far as the validation RMSE shows).
+        3000 on the rich ones (where an iteration costs more and the
+        validation RMSE has stopped improving).
     random_state : int, RandomState instance or None, default=None
         Seeds the robots, the noise and the network.
     verbose : bool, default=False
