@@ -66,7 +66,10 @@ def test_reference_is_the_run_to_execute(tmp_path, capsys):
 
 def test_train_text_reports_validation(small_identifier):
     text = _validation_text(small_identifier)
-    assert "validation on 50 simulated robots (CANN, 1 mm noise, 50 Hz logs)" in text
+    assert (
+        "validation on 50 simulated robots (CANN, paper features, 1 mm noise, "
+        "50 Hz logs; drawn per robot besides the targets: none)"
+    ) in text
     assert text.count("RMSE") == 4 and "90 % intervals cover" in text
 
 
