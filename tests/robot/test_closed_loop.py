@@ -1,7 +1,5 @@
 """The compiled closed loop against the NumPy batch it replaces."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -26,23 +24,6 @@ ROBOTS = np.column_stack(
         np.random.default_rng(1).uniform(0.1, 0.25, 12),
     ]
 )
-
-
-def _numpy_trig_is_libm():
-    """Whether NumPy's float64 sin and cos are the libm ones numba calls."""
-    x = np.random.default_rng(2).uniform(-8.0, 8.0, 20000)
-    return np.array_equal(np.sin(x), [math.sin(v) for v in x]) and np.array_equal(
-        np.cos(x), [math.cos(v) for v in x]
-    )
-
-
-def assert_same(compiled, numpy):
-    # The same operations in the same order: equal bits when the
-    # transcendentals are the same routines, rounding apart otherwise.
-    if _numpy_trig_is_libm():
-        np.testing.assert_array_equal(compiled, numpy)
-    else:  # pragma: no cover - depends on the NumPy build
-        np.testing.assert_allclose(compiled, numpy, rtol=1e-9, atol=1e-12)
 
 
 def _both_routes(monkeypatch, run):
@@ -80,16 +61,16 @@ def _both_routes(monkeypatch, run):
     ],
     ids=["default", "noise", "cumulative", "dt-path", "chunks", "params-gains"],
 )
-def test_transform_features_equal_numpy_batch(monkeypatch, kw):
+def test_transform_features_equal_numpy_batch(monkeypatch, kw, assert_same_routes):
     sim = CarLikeRobotSimulator(**kw)
     compiled, numpy = _both_routes(
         monkeypatch, lambda: sim.fit(ROBOTS).transform(ROBOTS)
     )
     assert compiled.shape == (len(ROBOTS), sim.n_checkpoints)
-    assert_same(compiled, numpy)
+    assert_same_routes(compiled, numpy)
 
 
-def test_simulate_trajectories_equal_numpy_batch(monkeypatch):
+def test_simulate_trajectories_equal_numpy_batch(monkeypatch, assert_same_routes):
     def run():
         res = simulate(
             ROBOTS[:4, 0], ROBOTS[:4, 1], path=SHORT, noise_std=0.005, random_state=0
@@ -104,7 +85,7 @@ def test_simulate_trajectories_equal_numpy_batch(monkeypatch):
         )
 
     compiled, numpy = _both_routes(monkeypatch, run)
-    assert_same(compiled, numpy)
+    assert_same_routes(compiled, numpy)
 
 
 def test_simulate_and_transform_agree_exactly():
@@ -133,7 +114,7 @@ def _worst(mass, inertia, path, dt):
 
 
 @pytest.mark.parametrize("dt", [0.01, 0.1])
-def test_lost_robots_are_the_same_on_both_routes(monkeypatch, dt):
+def test_lost_robots_are_the_same_on_both_routes(monkeypatch, dt, assert_same_routes):
     # Row 1 cannot follow the path, row 2's NaN mass (past validation) makes
     # its state NaN, which must win the running maximum as np.maximum does;
     # at dt = 0.1 s RK4 is unstable for all and the states overflow.
@@ -143,7 +124,7 @@ def test_lost_robots_are_the_same_on_both_routes(monkeypatch, dt):
     monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
     numpy = _worst(mass, inertia, path, dt)
     assert np.isnan(compiled[2]) and np.isnan(numpy[2])
-    assert_same(compiled, numpy)
+    assert_same_routes(compiled, numpy)
     assert compiled[1] > 1.0  # lost: more than 1 m off the path
     if dt == 0.1:
         assert compiled[0] > 1e80

@@ -6,7 +6,6 @@ script is ``_reference_runs`` below, unchanged): the default model must still
 give them to the bit.
 """
 
-import math
 from contextlib import nullcontext
 
 import joblib
@@ -59,21 +58,6 @@ CONSTANTS = pd.DataFrame(
         "tyre_friction": [np.inf, 0.8, 0.6, np.inf, 1.0, np.inf],
     }
 )
-
-
-def _numpy_trig_is_libm():
-    """Whether NumPy's float64 sin and cos are the libm ones numba calls."""
-    x = np.random.default_rng(2).uniform(-8.0, 8.0, 20000)
-    return np.array_equal(np.sin(x), [math.sin(v) for v in x]) and np.array_equal(
-        np.cos(x), [math.cos(v) for v in x]
-    )
-
-
-def assert_same_routes(compiled, numpy):
-    if _numpy_trig_is_libm():
-        np.testing.assert_array_equal(compiled, numpy)
-    else:  # pragma: no cover - depends on the NumPy build
-        np.testing.assert_allclose(compiled, numpy, rtol=1e-9, atol=1e-12)
 
 
 @pytest.fixture(params=[True, False], ids=["compiled", "numpy"])
@@ -181,7 +165,9 @@ def test_per_robot_constants_equal_the_robot_alone(route, kw):
     [{}, {"noise_std": 0.002, "random_state": 4}, {"chunk_size": 4, "n_jobs": 2}],
     ids=["noise-free", "noisy", "chunks-workers"],
 )
-def test_compiled_and_numpy_loops_agree_with_lags_and_friction(monkeypatch, kw):
+def test_compiled_and_numpy_loops_agree_with_lags_and_friction(
+    monkeypatch, kw, assert_same_routes
+):
     sim = CarLikeRobotSimulator(path=SHORT, **kw)
     # Threads: the workers see the switch (processes would not).
     with joblib.parallel_config(backend="threading"):
@@ -190,7 +176,7 @@ def test_compiled_and_numpy_loops_agree_with_lags_and_friction(monkeypatch, kw):
         assert_same_routes(compiled, sim.transform(CONSTANTS))
 
 
-def test_simulate_records_agree_between_loops(monkeypatch):
+def test_simulate_records_agree_between_loops(monkeypatch, assert_same_routes):
     def run():
         res = simulate(
             CONSTANTS["mass"][:4],
