@@ -2,7 +2,8 @@
 
 ``builder-inited`` calls :func:`write_reproduction_page`, which runs
 ``sklearn_qann.run_study(preset="quick")`` into ``docs/_reproduction/study``
-(resumed, not rerun, when that folder already holds it) and writes
+(resumed, not rerun, when that folder already holds it; replaced when
+it holds another configuration) and writes
 ``docs/reproduction.md`` from its report, with the figures copied beside it.
 """
 
@@ -33,11 +34,15 @@ def write_reproduction_page(app=None):
     from sklearn.exceptions import ConvergenceWarning
 
     from sklearn_qann import run_study
+    from sklearn_qann.study import StudyError
 
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
-        result = run_study(preset="quick", out=OUT, progress=False)
+        try:
+            result = run_study(preset="quick", out=OUT, progress=False)
+        except StudyError:  # a folder left by another release's settings
+            result = run_study(preset="quick", out=OUT, progress=False, fresh=True)
     seconds = time.perf_counter() - start
     report = Path(result.report).read_text()
     shutil.rmtree(FIGURES, ignore_errors=True)

@@ -8,9 +8,12 @@ Build it with::
 The build runs every example of ``examples/`` (sphinx-gallery) and the
 study's quick preset (the reproduction page, written by
 ``_reproduction.py`` into ``docs/_reproduction/``; delete that folder to
-run it again). It needs no network: the intersphinx inventories of
-scikit-learn, NumPy, SciPy and Python are used when reachable and skipped,
-with a note, when not.
+run it again). The paper preset's study is not run by the build: its
+results page is written by ``_results.py`` from the report kept in
+``docs/results/paper/`` (or says how to produce it, when that is missing).
+It needs no network: the intersphinx inventories of scikit-learn, NumPy,
+SciPy and Python are used when reachable and skipped, with a note, when
+not.
 """
 
 import sys
@@ -44,6 +47,9 @@ templates_path = ["_templates"]
 exclude_patterns = [
     "_build",
     "_reproduction",
+    # The paper preset's study: its report.md is read by _results.py into
+    # results_paper.md, not parsed as a page of its own.
+    "results",
     "auto_examples/*.ipynb",
     "auto_examples/*.py",
     "auto_examples/*.zip",
@@ -134,7 +140,10 @@ html_theme_options = {
     "show_toc_level": 2,
     "secondary_sidebar_items": ["page-toc"],
 }
-html_static_path = []
+html_static_path = ["_static"]
+# Wide tables (the reports' have up to 13 columns) scroll within the
+# content column, in a smaller font.
+html_css_files = ["custom.css"]
 html_show_sourcelink = False
 
 
@@ -151,6 +160,8 @@ def _skip_foreign_members(app, what, name, obj, skip, options):
 
 def setup(app):
     from _reproduction import write_reproduction_page
+    from _results import write_results_page
 
     app.connect("builder-inited", write_reproduction_page)
+    app.connect("builder-inited", write_results_page)
     app.connect("autodoc-skip-member", _skip_foreign_members)

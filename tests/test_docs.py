@@ -87,8 +87,8 @@ _WORK_TALK = [
     (what, re.compile(p.replace(" ", r"\s+"), 0 if what in _CASED else re.I))
     for what, p in WORK_TALK.items()
 ]
-#: Pages the docs build writes (the quick study's report), not sources.
-GENERATED = {"reproduction.md"}
+#: Pages the docs build writes (the studies' reports), not sources.
+GENERATED = {"reproduction.md", "results_paper.md"}
 
 
 def work_talk(text, name):

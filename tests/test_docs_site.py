@@ -5,6 +5,8 @@ these checks are the cheap part that can fail without a build.
 """
 
 import importlib
+import importlib.util
+import json
 import re
 from pathlib import Path
 
@@ -100,7 +102,7 @@ def test_the_user_guide_is_in_the_toctree():
     for page in ("install", "networks", "search", "robot", "study", "performance"):
         assert (DOCS / f"{page}.md").exists()
         assert f"\n{page}\n" in index, page
-    for page in ("auto_examples/index", "reproduction", "api"):
+    for page in ("auto_examples/index", "reproduction", "results_paper", "api"):
         assert f"\n{page}\n" in index, page
 
 
@@ -108,3 +110,136 @@ def test_version_is_the_sites_release():
     text = (DOCS / "conf.py").read_text()
     assert "release = sklearn_qann.__version__" in text
     assert sklearn_qann.__version__
+
+
+# --------------------------------------------------------------------------- #
+# The paper preset's results: the page and the README's block
+# --------------------------------------------------------------------------- #
+
+
+def _docs_module(name):
+    """``docs/<name>.py``, imported from its path (docs/ is no package)."""
+    spec = importlib.util.spec_from_file_location(name, DOCS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+results = _docs_module("_results")
+
+VERDICT_TABLE = """\
+| split | protocol | target | verdict | QANN - CANN [95 % CI] | p | collapsed QANN / CANN |
+|---|---|---|---|---|---|---|
+| 1000/100 random | paper | mass | QANN better | -3.9 kg [-4.2, -3.6] | 3e-10 | 0 / 100 |
+| 1000/100 random | standardised | inertia | CANN better | +0.00059 kg m^2 [0.00032, 0.00086] | 0.0008 | 0 / 0 |"""
+
+FIXTURE_REPORT = f"""\
+# QANN vs CANN: identifying robot mass and inertia
+
+Preset 'paper', seed 0: 100 paired trials per protocol.
+
+## Verdict
+
+{VERDICT_TABLE}
+
+Over randomised splits the verdict rests on the corrected resampled t-test.
+
+- paper protocol, mass: QANN is better.
+
+## Table 3 analogue
+
+![The swarm's best hold-out RMSE per step](figures/swarm.png)
+
+See [the trials](trials.csv) and [the paper](https://doi.org/10.3390/x).
+
+## Files and compute
+
+- trials.csv: one row per trial, network and protocol, every metric
+- wall time: 3312 s (55.2 min) on 16 cores.
+"""
+
+
+def _fixture_study(folder, config=None):
+    folder.mkdir(parents=True)
+    (folder / "report.md").write_text(FIXTURE_REPORT)
+    if config is not None:
+        (folder / "config.json").write_text(json.dumps(config))
+    return folder
+
+
+def test_readme_block_copies_the_verdict_table_and_the_wall_time():
+    block = results.readme_block(FIXTURE_REPORT, {"settings": {"n_trials": 100}})
+    assert f"\n{VERDICT_TABLE}\n" in block  # verbatim, and nothing more of it
+    assert "wall time 3312 s (55.2 min) on 16 cores)" in block
+    assert "100 paired trials per network and protocol" in block
+    assert "docs/results/paper/report.md" in block
+    # Without a config.json, the paper preset's trial count.
+    assert "100 paired trials" in results.readme_block(FIXTURE_REPORT)
+
+
+def test_readme_block_refuses_a_report_without_its_table_or_wall_time():
+    no_table = FIXTURE_REPORT.replace(VERDICT_TABLE, "- QANN is better.")
+    with pytest.raises(ValueError, match="does not open with the table"):
+        results.readme_block(no_table)
+    with pytest.raises(ValueError, match="wall time"):
+        results.readme_block(FIXTURE_REPORT.replace("- wall time:", "- time:"))
+
+
+def test_the_readme_block_is_rewritten_between_its_markers(tmp_path):
+    folder = _fixture_study(tmp_path / "paper")
+    readme = tmp_path / "README.md"
+    readme.write_text(
+        f"# A package\n\nBefore.\n\n{results.START}\nold\n{results.END}\n\nAfter.\n"
+    )
+    results.write_readme(folder, readme)
+    text = readme.read_text()
+    assert results.readme_section(text) == results.readme_block(FIXTURE_REPORT)
+    assert text.startswith("# A package\n\nBefore.\n\n")
+    assert text.endswith(f"\n{results.END}\n\nAfter.\n")
+    results.write_readme(folder, readme)  # again: the same text
+    assert readme.read_text() == text
+    readme.write_text("# A package without markers\n")
+    with pytest.raises(ValueError, match="markers"):
+        results.write_readme(folder, readme)
+
+
+def test_results_page_drops_the_title_and_rewrites_the_paths(tmp_path):
+    config = {"settings": {"seed": 7}, "environment": {"commit": "0123abc"}}
+    folder = _fixture_study(tmp_path / "docs" / "results" / "paper", config)
+    page = tmp_path / "docs" / "results_paper.md"
+    results.write_results_page(folder=folder, page=page)
+    text = page.read_text()
+    assert text.startswith("# Results at the paper's scale\n")
+    assert text.count("\n# ") == 0 and "QANN vs CANN: identifying" not in text
+    assert results.COMMAND in text
+    assert "Seed 7. Commit `0123abc`." in text
+    assert "--trials 3" in text
+    assert "](results/paper/figures/swarm.png)" in text
+    assert "](results/paper/trials.csv)" in text
+    assert "](https://doi.org/10.3390/x)" in text  # URLs stay
+    assert f"## Verdict\n\n{VERDICT_TABLE}\n" in text
+    assert "- wall time: 3312 s (55.2 min) on 16 cores." in text
+
+
+def test_results_page_without_a_report_says_how_to_produce_it(tmp_path):
+    page = tmp_path / "results_paper.md"
+    results.write_results_page(folder=tmp_path / "missing", page=page)
+    text = page.read_text()
+    assert text.startswith("# Results at the paper's scale\n")
+    assert "not in this checkout" in text
+    assert results.COMMAND in text
+    assert "## " not in text  # none of the report's sections
+
+
+def test_readme_paper_block_is_generated_from_the_report():
+    # Fails while docs/results/paper/ holds no paper preset's study; after
+    # the run, `python docs/_results.py --readme` writes the block compared.
+    path = results.RESULTS / "report.md"
+    assert path.exists(), f"no {path.relative_to(ROOT)}: run {results.COMMAND}"
+    report = path.read_text()
+    expected = results.readme_block(report, results.load_config(results.RESULTS))
+    readme = (ROOT / "README.md").read_text()
+    assert results.readme_section(readme) == expected, (
+        "README.md's paper-results block is not the report's: run "
+        "python docs/_results.py --readme"
+    )

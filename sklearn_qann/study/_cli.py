@@ -107,6 +107,14 @@ def build_parser():
     )
     study.add_argument("--seed", type=_integer(0), help="the study's seed (default 0)")
     study.add_argument(
+        "--search-splits",
+        type=_integer(2),
+        metavar="K",
+        help="also tune the paper protocol's learning rates on the mean "
+        "hold-out RMSE over K splits (a fitness less fragile than the "
+        "paper's one split), with trials at the values found",
+    )
+    study.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         help="a dask.distributed scheduler to run the fits on",
@@ -137,6 +145,7 @@ def main(argv=None):
             noise_mm=args.noise,
             protocols=args.protocol,
             seed=args.seed,
+            search_splits=args.search_splits,
             n_jobs=args.n_jobs,
             scheduler=args.scheduler,
             fresh=args.fresh,
@@ -151,6 +160,7 @@ def main(argv=None):
             "protocol": "--protocol",
             "preset": "--preset",
             "scheduler": "--scheduler",
+            "search_splits": "--search-splits",
         }.get(option)
         message = str(exc) if flag is None else f"argument {flag}: {exc}"
         parser.exit(2, f"{parser.prog} study: error: {message}\n")

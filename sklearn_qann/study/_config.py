@@ -10,7 +10,14 @@ from ._pipeline import PROTOCOLS
 #: Every setting of a study; a preset fills them all. The 50/21 split runs
 #: ``n_trials`` trials too; the noise sweep ``min(noise_trials, n_trials)``;
 #: the robustness section ``robustness_trials`` (0: left out), each on
-#: ``robustness_robots`` = [training robots, test robots] of its own.
+#: ``robustness_robots`` = [training robots, test robots] of its own; the
+#: learning curve ``min(learning_trials, n_trials)`` trials (0: left out) at
+#: each of ``learning_sizes`` training robots (at most ``n_train``). The
+#: standardised protocol's swarm stops once its best hold-out RMSE (in
+#: standard deviations of the targets) has not improved by ``swarm_tol`` in
+#: ``swarm_patience`` steps; the paper protocol's runs all its steps, as
+#: published. ``search_splits`` >= 2 adds a search of the paper protocol
+#: whose fitness is the mean over that many hold-out splits (0: left out).
 PRESETS = {
     "quick": {
         "n_train": 200,
@@ -23,6 +30,11 @@ PRESETS = {
         "noise_trials": 3,
         "robustness_robots": [200, 100],
         "robustness_trials": 3,
+        "learning_sizes": [25, 50, 100, 200],
+        "learning_trials": 3,
+        "swarm_patience": 5,
+        "swarm_tol": 1e-4,
+        "search_splits": 0,
         "protocols": list(PROTOCOLS),
         "seed": 0,
     },
@@ -37,6 +49,11 @@ PRESETS = {
         "noise_trials": 10,
         "robustness_robots": [1000, 200],
         "robustness_trials": 5,
+        "learning_sizes": [25, 50, 100, 200, 500, 1000],
+        "learning_trials": 20,
+        "swarm_patience": 5,
+        "swarm_tol": 1e-4,
+        "search_splits": 0,
         "protocols": list(PROTOCOLS),
         "seed": 0,
     },
@@ -53,7 +70,15 @@ _COUNTS = (
 )
 #: Settings that only add work of their own: a folder written before they
 #: existed holds none of it, so it resumes (the section is then computed).
-ADDED_SETTINGS = ("robustness_robots", "robustness_trials")
+ADDED_SETTINGS = (
+    "robustness_robots",
+    "robustness_trials",
+    "learning_sizes",
+    "learning_trials",
+)
+#: Settings whose work is stored under their value: changing them adds work
+#: to a folder and keeps what it holds.
+ADDITIVE_SETTINGS = ("search_splits",)
 
 
 class StudyError(ValueError):
@@ -92,6 +117,35 @@ def make_settings(preset="quick", **overrides):
     settings["robustness_trials"] = _positive_int(
         "robustness_trials", settings["robustness_trials"], low=0
     )
+    settings["learning_trials"] = min(
+        _positive_int("learning_trials", settings["learning_trials"], low=0),
+        settings["n_trials"],
+    )
+    sizes = settings["learning_sizes"]
+    if overrides.get("learning_sizes") is None:
+        # The preset's sizes, cut to a smaller n_train (which then ends it).
+        sizes = [n for n in sizes if n < settings["n_train"]]
+        sizes = [n for n in sizes if n >= 2] + [settings["n_train"]]
+    settings["learning_sizes"] = _learning_sizes(sizes, settings["n_train"])
+    patience = settings["swarm_patience"]
+    if patience is not None:
+        settings["swarm_patience"] = _positive_int("swarm_patience", patience)
+    tol = settings["swarm_tol"]
+    if (
+        isinstance(tol, bool)
+        or not isinstance(tol, numbers.Real)
+        or not math.isfinite(tol)
+        or tol < 0
+    ):
+        raise StudyError(f"swarm_tol must be a finite number >= 0, got {tol!r}.")
+    settings["swarm_tol"] = float(tol)
+    splits = _positive_int("search_splits", settings["search_splits"], low=0)
+    if splits == 1:
+        raise StudyError(
+            "search_splits must be 0 (left out) or >= 2: one split is the "
+            "paper's fitness, which every study runs."
+        )
+    settings["search_splits"] = splits
     protocols = settings["protocols"]
     if isinstance(protocols, str):
         protocols = list(PROTOCOLS) if protocols == "both" else [protocols]
@@ -140,6 +194,26 @@ def _robot_counts(counts):
     return [int(n) for n in counts]
 
 
+def _learning_sizes(sizes, n_train):
+    """Sorted distinct training sizes, each in [2, n_train]."""
+    if isinstance(sizes, (str, bytes)) or not hasattr(sizes, "__iter__"):
+        raise StudyError(
+            f"learning_sizes must be a list of integers >= 2, got {sizes!r}."
+        )
+    out = []
+    for n in sizes:
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 2:
+            raise StudyError(
+                f"learning_sizes must be integers >= 2, got {n!r} in {list(sizes)!r}."
+            )
+        if n > n_train:
+            raise StudyError(
+                f"learning_sizes must be at most n_train ({n_train}), got {n}."
+            )
+        out.append(int(n))
+    return sorted(set(out))
+
+
 def differing_settings(old, settings):
     """The settings in which a folder's ``old`` ones differ from ``settings``.
 
@@ -151,6 +225,8 @@ def differing_settings(old, settings):
     changed = [
         k
         for k in settings
-        if (k in old or k not in ADDED_SETTINGS) and old.get(k) != settings[k]
+        if k not in ADDITIVE_SETTINGS
+        and (k in old or k not in ADDED_SETTINGS)
+        and old.get(k) != settings[k]
     ]
     return changed + [k for k in old if k not in settings]

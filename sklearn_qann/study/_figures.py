@@ -87,15 +87,68 @@ def trajectories(path):
     return _save(fig, path)
 
 
+def _fate(status, j):
+    """How a fit ended, for output ``j``: diverged, collapsed, stopped or ran."""
+    if status is None:
+        return None
+    if status["diverged"]:
+        return "diverged"
+    if status["collapsed"][j]:
+        return "collapsed"
+    if status["n_iter"] < status["max_iter"]:
+        return "stopped"
+    return None
+
+
+#: How each fate is marked at the point where the fit ended.
+FATE_MARKERS = {
+    "diverged": dict(marker="X", s=90, color="tab:red"),
+    "collapsed": dict(marker="o", s=70, facecolors="none", edgecolors="tab:red", lw=2),
+    "stopped": dict(marker="|", s=160, color="k"),
+}
+
+
 def cost_curves(details, protocol, path):
-    """Figure 7: training RMSE per epoch of both networks, per target."""
+    """Figure 7: training RMSE per epoch of both networks, per target.
+
+    Both networks are drawn wherever they ran (QANN dashed, on top); a fit
+    that diverged, collapsed to a constant or stopped early is marked at its
+    last finite epoch and named in the legend, and a curve with no finite
+    point says so in the panel.
+    """
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    for network, d in details.items():
-        curve = np.asarray(d["rmse_curve"])
+    for network in sorted(details, key=lambda n: n != "CANN"):  # QANN drawn last
+        d = details[network]
+        curve = np.asarray(d["rmse_curve"], dtype=float).reshape(-1, len(TARGETS))
         epochs = np.arange(1, len(curve) + 1)
         for j in range(len(TARGETS)):
-            axes[j].plot(epochs, curve[:, j], color=COLORS[network], label=network)
+            ax = axes[j]
+            y = curve[:, j]
+            finite = np.isfinite(y) & (y > 0)
+            fate = _fate(d.get("status"), j)
+            end = int(np.flatnonzero(finite)[-1]) + 1 if finite.any() else 0
+            label = network + (f" ({fate} at epoch {end})" if fate and end else "")
+            ls = "--" if network == "QANN" else "-"
+            ax.plot(
+                epochs[finite],
+                y[finite],
+                ls,
+                color=COLORS[network],
+                label=label,
+                lw=1.6,
+                zorder=3 if network == "QANN" else 2,
+            )
+            if fate and end:
+                ax.scatter(end, y[end - 1], zorder=4, **FATE_MARKERS[fate])
+            if not finite.any():
+                ax.text(
+                    0.02,
+                    0.05 if network == "QANN" else 0.12,
+                    f"{network}: no finite training RMSE ({fate or 'no epochs'})",
+                    transform=ax.transAxes,
+                    color=COLORS[network],
+                )
     for j, t in enumerate(TARGETS):
         axes[j].set(
             xlabel="L-BFGS iteration" if protocol == "standardised" else "epoch",
@@ -103,7 +156,7 @@ def cost_curves(details, protocol, path):
             title=f"{t}: cost per epoch, {protocol} protocol (Fig. 7)",
             yscale="log",
         )
-        axes[j].legend()
+        axes[j].legend(fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -129,6 +182,81 @@ def predictions(details, protocol, path):
                 title=f"{t}, {name} (Fig. {fig_no}), {protocol}",
             )
             ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def residuals(details, protocol, path):
+    """Predicted - actual against actual: what the diagonal of Figs. 8-10 hides."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9.5))
+    for i, part in enumerate(("train", "val")):
+        for j, t in enumerate(TARGETS):
+            ax = axes[i, j]
+            for network, d in details.items():
+                y = np.asarray(d[part])[:, j]
+                r = np.asarray(d[f"pred_{part}"])[:, j] - y
+                rmse = float(np.sqrt(np.mean(r**2)))
+                ax.scatter(
+                    y,
+                    r,
+                    s=10,
+                    alpha=0.6,
+                    color=COLORS[network],
+                    label=f"{network} (RMSE {rmse:.3g})",
+                )
+            ax.axhline(0.0, color="k", ls="--", lw=1)
+            name = "training" if part == "train" else "validation"
+            ax.set(
+                xlabel=f"actual {t} [{UNITS[t]}]",
+                ylabel=f"predicted - actual [{UNITS[t]}]",
+                title=f"{t}, {name} residuals, {protocol}",
+            )
+            ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def learning_curve(table_rows, path):
+    """Validation RMSE against training robots, both networks, per target.
+
+    ``table_rows`` are the learning curve's trials (one row per trial,
+    network, protocol and size): mean and its 95 % t interval per size;
+    the paper protocol dotted, the standardised solid.
+    """
+    from scipy import stats
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    for j, t in enumerate(TARGETS):
+        ax = axes[j]
+        for (protocol, network), sub in table_rows.groupby(["protocol", "network"]):
+            g = sub.groupby("n_train")[f"val_rmse_{t}"]
+            mean, sd, n = g.mean(), g.std(), g.count()
+            half = stats.t.ppf(0.975, np.maximum(n - 1, 1)) * sd / np.sqrt(n)
+            ax.errorbar(
+                mean.index,
+                mean,
+                yerr=half.fillna(0.0),
+                capsize=3,
+                color=COLORS[network],
+                ls=":" if protocol == "paper" else "-",
+                marker="o",
+                label=f"{network}, {protocol}",
+            )
+        floor = table_rows[f"mean_val_rmse_{t}"].mean()
+        ax.axhline(floor, color="tab:red", ls="--", label="mean predictor")
+        sizes = sorted(table_rows["n_train"].unique())
+        ax.set_xscale("log")
+        ax.set_xticks(sizes, [str(int(n)) for n in sizes])
+        ax.tick_params(axis="x", which="minor", bottom=False, labelbottom=False)
+        ax.set(
+            xlabel="training robots",
+            ylabel=f"validation RMSE [{UNITS[t]}]",
+            title=f"{t}: learning curve (mean, 95 % interval)",
+            yscale="log",
+        )
+        ax.legend(fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
 

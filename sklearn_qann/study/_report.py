@@ -17,8 +17,11 @@ import pandas as pd
 
 from ..networks import PAPER_LEARNING_RATES
 from . import _robustness as robustness
-from ._statistics import paired_comparison, verdict
-from ._trials import LEAST_SQUARES, TARGETS, UNITS, epoch_checkpoints
+from ._statistics import ALPHA, paired_comparison, verdict
+from ._trials import LEAST_SQUARES, TARGETS, UNITS, epoch_checkpoints, is_randomised
+
+#: Splits of trials.csv that are sections of their own, not comparisons.
+OWN_SECTIONS = ("noise", "learning", robustness.SPLIT)
 
 #: The paper's published numbers (PAPER_NOTES.md: Table 4 and Section 3.3):
 #: training RMSE by epoch, and validation RMSE.
@@ -66,7 +69,8 @@ def table3(searches):
                 "architecture": ARCHITECTURE[network],
                 "tuned": s["param"],
                 "value found": s["best_value"],
-                "paper's value": paper if protocol == "paper" else math.nan,
+                # As published (repr keeps every digit the paper gives).
+                "paper's value": repr(paper) if protocol == "paper" else "-",
                 "best hold-out RMSE": -s["best_score"],
                 "candidates": len(s["scores"]),
                 "diverged / collapsed": f"{s['n_diverged']} / {s['n_collapsed']}",
@@ -97,37 +101,94 @@ def table4(trials, protocol, epochs):
     return pd.DataFrame(out)
 
 
+def collapsed_counts(sub, target):
+    """Trials per network whose ``target`` output collapsed to a constant."""
+    column = f"collapsed_{target}"
+    if column not in sub:
+        return {}
+    flags = sub[column].fillna(False).astype(bool)
+    return {n: int(flags[sub.network == n].sum()) for n in ("QANN", "CANN")}
+
+
+def compare(sub, target, n_train=None, n_test=None):
+    """Paired QANN - CANN comparison of ``target`` over the trials in ``sub``."""
+    q = sub[sub.network == "QANN"].set_index("trial")
+    c = sub[sub.network == "CANN"].set_index("trial")
+    trials_ = q.index.intersection(c.index)
+    res = paired_comparison(
+        q.loc[trials_, f"val_rmse_{target}"],
+        c.loc[trials_, f"val_rmse_{target}"],
+        n_train=n_train,
+        n_test=n_test,
+    )
+    res["collapsed"] = collapsed_counts(sub, target)
+    res["floor"] = float(sub[f"mean_val_rmse_{target}"].mean())
+    return res
+
+
 def comparisons(trials, settings):
     """Paired QANN - CANN validation RMSE per split, protocol and target."""
     out = []
     for split in trials.split.unique():
-        if split in ("noise", robustness.SPLIT):
+        if split in OWN_SECTIONS:
             continue
         rows = trials[trials.split == split]
-        randomised = split.endswith("random")
+        randomised = is_randomised(split)
         for protocol in rows.protocol.unique():
             sub = rows[rows.protocol == protocol]
-            q = sub[sub.network == "QANN"].set_index("trial")
-            c = sub[sub.network == "CANN"].set_index("trial")
-            trials_ = q.index.intersection(c.index)
             for t in TARGETS:
-                res = paired_comparison(
-                    q.loc[trials_, f"val_rmse_{t}"],
-                    c.loc[trials_, f"val_rmse_{t}"],
+                res = compare(
+                    sub,
+                    t,
                     n_train=settings["n_train"] if randomised else None,
                     n_test=settings["n_val"] if randomised else None,
                 )
                 res.update(split=split, protocol=protocol, target=t)
-                res["floor"] = float(sub[f"mean_val_rmse_{t}"].mean())
                 res["verdict"] = verdict(
                     res,
                     floor=res["floor"],
+                    collapsed=res["collapsed"],
                     target=f"validation {t} RMSE",
                     unit=UNITS[t],
                     context=f"{protocol} protocol, {split} split",
                 )
                 out.append(res)
     return out
+
+
+def better(c, alpha=ALPHA):
+    """The verdict in two words: the better network, or no difference."""
+    if c["n"] < 2 or not math.isfinite(c["p"]):
+        return "too few trials"
+    if c["p"] >= alpha:
+        return "no difference"
+    return ("QANN" if c["mean_diff"] < 0 else "CANN") + " better"
+
+
+def verdict_table(comps):
+    """The verdicts at a glance: one row per split, protocol and target."""
+    rows = []
+    for c in comps:
+        unit = UNITS[c["target"]]
+        collapsed = c.get("collapsed") or {}
+        rows.append(
+            {
+                "split": c["split"],
+                "protocol": c["protocol"],
+                "target": c["target"],
+                "verdict": better(c),
+                "QANN - CANN [95 % CI]": (
+                    f"{c['mean_diff']:+.3g} {unit} ({c['pct_diff']:+.0f} %) "
+                    f"[{c['ci_low']:.3g}, {c['ci_high']:.3g}]"
+                ),
+                "p": f"{c['p']:.2g}",
+                "collapsed QANN / CANN": (
+                    f"{collapsed.get('QANN', 0)} / {collapsed.get('CANN', 0)} "
+                    f"of {c['n']}"
+                ),
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 def comparison_table(comps):
@@ -142,6 +203,7 @@ def comparison_table(comps):
                 "QANN - CANN": c["mean_diff"],
                 "%": c["pct_diff"],
                 "95 % CI": f"[{_fmt(c['ci_low'])}, {_fmt(c['ci_high'])}]",
+                "detectable at 80 % power": c["mdd"],
                 "test": c["test"],
                 "p": c["p"],
                 "Wilcoxon p": c["wilcoxon_p"],

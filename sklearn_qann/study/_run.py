@@ -8,6 +8,7 @@ import json
 import os
 import platform
 import shutil
+import subprocess
 import time
 import warnings
 from importlib import metadata
@@ -21,14 +22,14 @@ from sklearn.utils import Bunch
 from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
-from . import _figures, _report
+from . import _figures, _findings, _report, _sections
 from ._config import StudyError, differing_settings, make_settings
 from ._pipeline import (
     default_search_space,
     fitted_network,
     make_identification_pipeline,
 )
-from ._robustness import MISMATCH, plan_robustness
+from ._robustness import plan_robustness
 from ._trials import (
     RecordStore,
     derived_seeds,
@@ -45,6 +46,7 @@ OUTPUTS = (
     "figures",
     "cv_results",
     "config.json",
+    "compute.json",
     "trials.csv",
     "report.md",
     "report.html",
@@ -61,6 +63,31 @@ def _check_out(out):
     if parent and not os.path.isdir(parent):
         raise StudyError(f"out: {parent!r} is a file, not a folder.")
     return out
+
+
+def _commit():
+    """The package's git commit (with ``+dirty`` for local changes), or None."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None  # an installed copy, or no git
+    return head + ("+dirty" if dirty else "") if head else None
 
 
 def _environment():
@@ -80,6 +107,7 @@ def _environment():
             versions[dist] = None
     return {
         "versions": versions,
+        "commit": _commit(),
         "python": platform.python_version(),
         "machine": {
             "platform": platform.platform(),
@@ -120,22 +148,37 @@ def _claim_folder(out, settings, fresh):
     write_atomic(config, text + "\n")
 
 
-def _search(settings, data, protocol, network, store, work, n_jobs, progress):
-    key = f"search_{protocol}_{network}"
+def _search(settings, data, protocol, network, store, work, n_jobs, progress, splits=1):
+    """One swarm search, resumed from its record or checkpoint.
+
+    ``splits`` > 1: the fitness is the mean hold-out RMSE over that many
+    80/20 splits of the tuning robots (the first is the paper fitness's
+    split), and the swarm stops like the standardised protocol's.
+    """
+    key = f"search_{protocol}_{network}" + (f"_splits{splits}" if splits > 1 else "")
     if store.has(key):
         return store.load(key)
     seed = settings["seed"]
     checkpoint = os.path.join(work, f"{key}.ckpt")
+    P = data["tuning"]
     search = {
         "n_particles": settings["n_particles"],
         "n_iterations": settings["n_iterations"],
         # The same swarm and hold-out split for both networks: paired too.
         "random_state": seed_of(seed, "swarm", protocol),
-        "cv": ShuffleSplit(1, test_size=0.2, random_state=seed_of(seed, "search-cv")),
+        "cv": ShuffleSplit(
+            splits, test_size=0.2, random_state=seed_of(seed, "search-cv")
+        ),
         "n_jobs": n_jobs,
         "verbose": int(progress),
         "checkpoint_path": checkpoint,
     }
+    if protocol == "standardised" or splits > 1:
+        # Our protocols stop a converged swarm; the paper's runs all its steps.
+        tol = settings["swarm_tol"]
+        if protocol == "paper":  # scores in the targets' units, not sds
+            tol *= float(np.mean(P.std(axis=0)))
+        search.update(patience=settings["swarm_patience"], tol=tol)
     pipe = make_identification_pipeline(
         network,
         protocol,
@@ -144,7 +187,6 @@ def _search(settings, data, protocol, network, store, work, n_jobs, progress):
         max_iter=settings["epochs"],
     )
     start = time.perf_counter()
-    P = data["tuning"]
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
         # The per-step "Fitting ..." lines and unconverged fits are expected.
         warnings.simplefilter("ignore", ConvergenceWarning)
@@ -159,10 +201,13 @@ def _search(settings, data, protocol, network, store, work, n_jobs, progress):
         "key": key,
         "protocol": protocol,
         "network": network,
+        "splits": splits,
         "param": param,
         "best_value": float(fitted.best_params_[param]),
         "best_score": float(fitted.best_score_),
         "convergence_curve": fitted.convergence_curve_.tolist(),
+        "n_steps": len(fitted.convergence_curve_),
+        "stopped_early": bool(fitted.stopped_early_),
         "values": [float(p[param]) for p in results["params"]],
         "scores": np.asarray(results["mean_test_score"], dtype=float).tolist(),
         "n_diverged": int(np.sum(results["diverged"])),
@@ -176,7 +221,7 @@ def _search(settings, data, protocol, network, store, work, n_jobs, progress):
     return record
 
 
-def _run_trials(tasks, store, n_jobs, progress):
+def _run_trials(tasks, store, n_jobs, progress, log=None, name="trials"):
     pending = [t for t in tasks if not store.has(t["key"])]
     # The longest tasks start first, so that none trails alone at the end;
     # the records are read back in the order of ``tasks``.
@@ -188,27 +233,51 @@ def _run_trials(tasks, store, n_jobs, progress):
         bar = tqdm(
             results, total=len(pending), desc="trials", unit="fit", disable=not progress
         )
+        started = time.perf_counter()
         for record in bar:
             store.save(record["key"], record)
+            if log is not None:
+                log.tick(name, started)
+        if log is not None:
+            log.phase(name, time.perf_counter() - started)
     return [store.load(t["key"]) for t in tasks]
 
 
-def _searches_done(settings, data, store, work, n_jobs, progress, echo):
-    searches = {}
-    for protocol in settings["protocols"]:
-        for network in ("QANN", "CANN"):
-            solver = "gd" if protocol == "paper" else "lbfgs"
-            (param,) = default_search_space(solver, protocol)
-            if progress and not store.has(f"search_{protocol}_{network}"):
-                echo(
-                    f"Tuning {param} of {network}, {protocol} protocol, by PSO "
-                    f"({settings['n_particles']} particles x "
-                    f"{settings['n_iterations']} steps)"
-                )
-            searches[(protocol, network)] = _search(
-                settings, data, protocol, network, store, work, n_jobs, progress
+def _searches_done(settings, data, store, work, n_jobs, progress, echo, log):
+    """Every search of the study: ``{(protocol, network): record}``, and the
+    paper protocol's ``search_splits``-split ones, ``{network: record}``."""
+    plan = [(p, n, 1) for p in settings["protocols"] for n in ("QANN", "CANN")]
+    if settings["search_splits"] and "paper" in settings["protocols"]:
+        plan += [("paper", n, settings["search_splits"]) for n in ("QANN", "CANN")]
+    searches, split_searches = {}, {}
+    for protocol, network, splits in plan:
+        solver = "gd" if protocol == "paper" else "lbfgs"
+        (param,) = default_search_space(solver, protocol)
+        key = f"search_{protocol}_{network}" + (
+            f"_splits{splits}" if splits > 1 else ""
+        )
+        done = store.has(key)
+        if progress and not done:
+            fitness = f", fitness over {splits} splits" if splits > 1 else ""
+            echo(
+                f"Tuning {param} of {network}, {protocol} protocol{fitness}, by PSO "
+                f"({settings['n_particles']} particles x "
+                f"{settings['n_iterations']} steps)"
             )
-    return searches
+        start = time.perf_counter()
+        record = _search(
+            settings, data, protocol, network, store, work, n_jobs, progress, splits
+        )
+        if not done:
+            name = f"search {protocol} {network}" + (
+                f", {splits}-split fitness" if splits > 1 else ""
+            )
+            log.phase(name, time.perf_counter() - start)
+        if splits > 1:
+            split_searches[network] = record
+        else:
+            searches[(protocol, network)] = record
+    return searches, split_searches
 
 
 def run_study(
@@ -225,6 +294,11 @@ def run_study(
     noise_trials=None,
     robustness_robots=None,
     robustness_trials=None,
+    learning_sizes=None,
+    learning_trials=None,
+    swarm_patience=None,
+    swarm_tol=None,
+    search_splits=None,
     protocols=None,
     seed=None,
     n_jobs=None,
@@ -270,6 +344,25 @@ def run_study(
     robustness_trials : int, default=None
         The robustness section's trials (preset: 3; paper: 5); 0 leaves the
         section out.
+    learning_sizes : list of int, default=None
+        The learning curve's training sizes, each at most ``n_train``
+        (preset: 25, 50, 100, 200; paper: 25, 50, 100, 200, 500, 1000).
+    learning_trials : int, default=None
+        The learning curve's paired trials per size (preset: 3; paper: 20;
+        at most ``n_trials``); 0 leaves it out.
+    swarm_patience : int or None, default=None
+        The standardised protocol's swarm stops after this many steps
+        without an improvement of ``swarm_tol`` (preset: 5); the paper
+        protocol's swarm runs all its steps, as published.
+    swarm_tol : float, default=None
+        The improvement that counts, in standard deviations of the targets
+        (preset: 1e-4).
+    search_splits : int, default=None
+        0 (preset) or K >= 2: also tune the paper protocol's learning rates
+        with a fitness that is the mean hold-out RMSE over K random 80/20
+        splits (stopped like the standardised swarm), and run the randomised
+        trials at those values. Its work adds to a folder without
+        replacing any.
     protocols : {"both", "paper", "standardised"} or list, default=None
         Which protocols (preset: both).
     seed : int, default=None
@@ -315,6 +408,11 @@ def run_study(
         noise_trials=noise_trials,
         robustness_robots=robustness_robots,
         robustness_trials=robustness_trials,
+        learning_sizes=learning_sizes,
+        learning_trials=learning_trials,
+        swarm_patience=swarm_patience,
+        swarm_tol=swarm_tol,
+        search_splits=search_splits,
         protocols=protocols,
         seed=seed,
     )
@@ -335,31 +433,117 @@ def run_study(
     backend = (
         joblib.parallel_config(backend="dask") if client else contextlib.nullcontext()
     )
+    log = ComputeLog(out, settings, n_jobs)
     try:
         with backend:
+            t0 = time.perf_counter()
             data = plan_data(settings, n_jobs=n_jobs)
-            searches = _searches_done(
-                settings, data, store, work, n_jobs, progress, echo
+            log.phase("simulate the robots", time.perf_counter() - t0, work=False)
+            searches, split_searches = _searches_done(
+                settings, data, store, work, n_jobs, progress, echo, log
             )
             tuned = {k: {s["param"]: s["best_value"]} for k, s in searches.items()}
-            tasks = plan_trials(settings, data, tuned)
+            tuned_splits = {
+                n: {s["param"]: s["best_value"]} for n, s in split_searches.items()
+            }
+            tasks = plan_trials(settings, data, tuned, tuned_splits)
             tasks += plan_robustness(settings, tuned)
-            records = _run_trials(tasks, store, n_jobs, progress)
+            n_new = sum(not store.has(t["key"]) for t in tasks)
+            records = _run_trials(
+                tasks, store, n_jobs, progress, log, f"trials ({n_new} tasks)"
+            )
     finally:
         if client is not None:
             client.close()
     return _write_outputs(
-        out, settings, searches, tasks, records, start, echo, progress
+        out,
+        settings,
+        searches,
+        split_searches,
+        tasks,
+        records,
+        start,
+        echo,
+        progress,
+        log.invocations,
     )
 
 
-def _write_outputs(out, settings, searches, tasks, records, start, echo, progress):
+class ComputeLog:
+    """This invocation's wall time and phases, kept in compute.json as it goes.
+
+    The entry is written when the first work is timed and rewritten after
+    every phase (and during the trials, at most every ``every`` seconds), so
+    a killed invocation keeps the time of the phases it finished and of its
+    trials up to the last update. An invocation that finds
+    everything done adds nothing: the file holds the time the folder's work
+    took, however many times it was resumed.
+    """
+
+    def __init__(self, out, settings, n_jobs, every=30.0):
+        self.path = os.path.join(out, "compute.json")
+        self.start = time.perf_counter()
+        self.every = every
+        self.phases = {}
+        self.entry = {
+            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "commit": _commit(),
+            "search_splits": settings["search_splits"],
+            "n_jobs": n_jobs,
+            "cpu_count": os.cpu_count(),
+            "wall_seconds": 0.0,
+            "phases": self.phases,
+        }
+        self.invocations = []
+        if os.path.exists(self.path):
+            with open(self.path) as f:
+                self.invocations = json.load(f)["invocations"]
+        self._written = None
+
+    def phase(self, name, seconds, *, work=True):
+        """Record ``seconds`` of phase ``name``; ``work=False``: only if others."""
+        self.phases[name] = seconds
+        if work or self._written is not None:
+            self.write()
+
+    def tick(self, name, started):
+        """Update a running phase, at most every ``every`` seconds."""
+        if self._written is None or time.perf_counter() - self._written >= self.every:
+            self.phase(name, time.perf_counter() - started)
+
+    def write(self):
+        self.entry["wall_seconds"] = time.perf_counter() - self.start
+        if self._written is None:
+            self.invocations.append(self.entry)
+        self._written = time.perf_counter()
+        write_atomic(
+            self.path, json.dumps({"invocations": self.invocations}, indent=2) + "\n"
+        )
+
+
+def _write_outputs(
+    out,
+    settings,
+    searches,
+    split_searches,
+    tasks,
+    records,
+    start,
+    echo,
+    progress,
+    invocations,
+):
     trials = pd.DataFrame([row for r in records for row in r["rows"]])
     write_atomic(os.path.join(out, "trials.csv"), trials.to_csv(index=False))
     os.makedirs(os.path.join(out, "cv_results"), exist_ok=True)
-    for (protocol, network), s in searches.items():
+    every = {
+        **searches,
+        **{("paper", n, s["splits"]): s for n, s in split_searches.items()},
+    }
+    for key, s in every.items():
+        name = f"{key[0]}_{key[1]}" + (f"_splits{key[2]}" if len(key) > 2 else "")
         cv = pd.DataFrame(**s["cv_results"])
-        path = os.path.join(out, "cv_results", f"{protocol}_{network}.csv")
+        path = os.path.join(out, "cv_results", f"{name}.csv")
         write_atomic(path, cv.to_csv(index=False))
 
     details = {}
@@ -368,7 +552,9 @@ def _write_outputs(out, settings, searches, tasks, records, start, echo, progres
             details.setdefault(task["protocol"], {})[task["network"]] = rec["details"]
     figures = _draw(out, settings, searches, trials, details)
     comps = _report.comparisons(trials, settings)
-    blocks = _blocks(settings, searches, trials, comps, figures, records)
+    blocks = _sections.report_blocks(
+        settings, searches, split_searches, trials, comps, figures, records, invocations
+    )
     write_atomic(os.path.join(out, "report.md"), _report.to_markdown(blocks))
     write_atomic(
         os.path.join(out, "report.html"),
@@ -381,6 +567,11 @@ def _write_outputs(out, settings, searches, tasks, records, start, echo, progres
         echo("")
         for line in verdicts:
             echo(line)
+        learning = _findings.learning_findings(trials, settings)
+        if learning:
+            echo("\nWhere the two networks cross (the learning curve):")
+            for line in learning:
+                echo(line)
         if findings:
             echo("\nRobustness to constants the identifier does not know:")
             for line in findings:
@@ -392,9 +583,11 @@ def _write_outputs(out, settings, searches, tasks, records, start, echo, progres
     return Bunch(
         trials=trials,
         searches=searches,
+        split_searches=split_searches,
         comparisons=comps,
         verdicts=verdicts,
         robustness=findings,
+        learning=_findings.learning_findings(trials, settings),
         settings=settings,
         report=os.path.join(out, "report.md"),
         figures=figures,
@@ -420,204 +613,17 @@ def _draw(out, settings, searches, trials, details):
         figures[f"predictions_{protocol}"] = _figures.predictions(
             d, protocol, path(f"predictions_{protocol}.png")
         )
+        figures[f"residuals_{protocol}"] = _figures.residuals(
+            d, protocol, path(f"residuals_{protocol}.png")
+        )
     figures["swarm"] = _figures.swarm(searches, path("swarm.png"))
     figures["trials"] = _figures.trial_distributions(trials, path("trials.png"))
     figures["noise"] = _figures.noise_sweep(trials, path("noise_sweep.png"))
+    learning = _findings.learning_rows(trials, settings)
+    if not learning.empty:
+        figures["learning"] = _figures.learning_curve(
+            learning, path("learning_curve.png")
+        )
     if not _report.robustness_rows(trials).empty:
         figures["robustness"] = _figures.robustness(trials, path("robustness.png"))
     return figures
-
-
-def _blocks(settings, searches, trials, comps, figures, records):
-    s = settings
-    rel = {k: os.path.join("figures", os.path.basename(v)) for k, v in figures.items()}
-    blocks = [
-        ("h", 1, "QANN vs CANN: identifying robot mass and inertia"),
-        (
-            "p",
-            (
-                f"Preset {s['preset']!r}, seed {s['seed']}: {s['n_trials']} paired trials "
-                f"per protocol on randomised {s['n_train']}/{s['n_val']} splits of "
-                f"{s['n_train'] + s['n_val']} simulated robots (mass U[5, 20] kg, yaw "
-                f"inertia U[0.1, 0.25] kg m^2), {s['epochs']} epochs, learning rates "
-                f"tuned by a {s['n_particles']} x {s['n_iterations']} particle swarm. "
-                "Reproduction of Numbi, Fazilat & Zioui, Mathematics 2025, 13, 2856."
-            ),
-        ),
-        ("h", 2, "Verdict"),
-        (
-            "p",
-            (
-                "QANN - CANN paired differences of validation RMSE (lower is better). "
-                "Over randomised splits the verdict rests on Nadeau & Bengio's corrected "
-                "resampled t-test (training sets overlap between trials); on the fixed "
-                "50/21 split on the Wilcoxon signed-rank test. Significance at 5 %."
-            ),
-        ),
-        ("list", [c["verdict"] for c in comps]),
-        ("h", 2, "Table 3 analogue: architecture and tuned learning rates"),
-        (
-            "p",
-            (
-                "The swarm tunes on its own robots (not the trials'), scoring one 80/20 "
-                "hold-out split by RMSE (the paper's fitness): in the targets' units "
-                "under the paper protocol, in standardised units under the standardised "
-                "one. L-BFGS has no learning rate: under the standardised protocol the "
-                "swarm tunes its L2 penalty alpha."
-            ),
-        ),
-        ("table", _report.table3(searches)),
-        (
-            "fig",
-            rel["swarm"],
-            "The swarm's best hold-out RMSE per step, and every particle",
-        ),
-    ]
-    for protocol in s["protocols"]:
-        blocks += [
-            ("h", 2, f"Table 4 analogue: {protocol} protocol"),
-            (
-                "p",
-                (
-                    f"Training RMSE at the epochs of Table 4 (scaled to {s['epochs']} "
-                    f"epochs), mean over the {s['n_trials']} trials, and validation RMSE, "
-                    "beside the paper's published numbers (they are for 5000 epochs on "
-                    "1000/100 robots and unnormalised data). The mean predictor's "
-                    "validation RMSE is the floor: a model at or above it learned nothing."
-                ),
-            ),
-            ("table", _report.table4(trials, protocol, s["epochs"])),
-            (
-                "fig",
-                rel[f"cost_{protocol}"],
-                f"Cost per epoch, trial 0, {protocol} protocol (paper Fig. 7)",
-            ),
-            (
-                "fig",
-                rel[f"predictions_{protocol}"],
-                f"Predicted against actual, trial 0, {protocol} protocol (Figs. 8-10)",
-            ),
-        ]
-    blocks += [
-        ("h", 2, "QANN against CANN over the trials"),
-        ("table", _report.comparison_table(comps)),
-        ("fig", rel["trials"], "Validation RMSE over the trials"),
-        ("h", 3, "Convergence: epochs to a training R^2 of 0.99"),
-        ("table", _report.convergence_table(trials)),
-        ("h", 2, "Sensor noise: networks and least squares on the same robots"),
-        (
-            "p",
-            (
-                "Position noise of the given sd on every sample. Networks: trained and "
-                "validated on noisy features. Least squares (identify_least_squares, "
-                "Savitzky-Golay window tuned to the noise) on the validation robots' "
-                "logs with the very same noise, twice: 'least squares (true forces: "
-                "oracle)' is given the simulation's generalised forces, tyre forces "
-                "included, computed from the true state; no robot measures them, so "
-                "it is an oracle no robot can run. 'least squares (logged commands)' "
-                "rebuilds the forces from the logged drive force and steering angle "
-                "through the tyre model at the measured velocities, as a robot's log "
-                "allows; with the tyres known exactly here, its extra error is the "
-                "measurement noise in those velocities."
-            ),
-        ),
-        ("table", _report.noise_table(trials)),
-        ("fig", rel["noise"], "Validation RMSE against sensor noise"),
-        *_robustness_blocks(settings, trials, rel),
-        ("h", 2, "Fit health"),
-        (
-            "p",
-            (
-                "Diverged: the loss stopped being finite or grew a million-fold; "
-                "collapsed: an output's predictions were constant or no better than the "
-                "mean. Such fits stay in the statistics with their honest errors."
-            ),
-        ),
-        ("table", _report.health_table(trials)),
-        ("h", 2, "The robots and the activations"),
-        ("fig", rel["trajectories"], "Desired and actual paths (paper Fig. 6)"),
-        ("fig", rel["activations"], "Activations and derivatives (paper Figs. 3-5)"),
-        ("h", 2, "Files and compute"),
-        (
-            "list",
-            [
-                "trials.csv: one row per trial, network and protocol, every metric",
-                "config.json: the settings, package versions and machine",
-                "cv_results/: each search's cv_results_",
-                "figures/: the PNG figures",
-                f"fit time of the searches: {sum(x['seconds'] for x in searches.values()):.0f} s; "
-                f"of the {len(records)} trial fits: {sum(r['seconds'] for r in records):.0f} s "
-                f"(CPU-seconds over the workers), {_robustness_seconds(records)}",
-            ],
-        ),
-    ]
-    return blocks
-
-
-def _robustness_seconds(records):
-    """The robustness section's share of the trial fits' time, in words."""
-    own = [r for r in records if r["key"].startswith("robustness_")]
-    return (
-        f"of which the robustness section's {len(own)} tasks, simulations "
-        f"included: {sum(r['seconds'] for r in own):.0f} s"
-    )
-
-
-def _count(n, noun):
-    return f"{n} {noun}" + ("" if n == 1 else "s")
-
-
-def _factor_ranges():
-    """:data:`MISMATCH` in words, grouped by range."""
-    groups = {}
-    for name, span in MISMATCH.items():
-        groups.setdefault(span, []).append(name)
-    return "; ".join(
-        f"{', '.join(names)} each x U[{low:g}, {high:g}]"
-        for (low, high), names in groups.items()
-    )
-
-
-def _robustness_blocks(settings, trials, rel):
-    """The robustness section: its text, table, sentences and figure."""
-    if _report.robustness_rows(trials).empty:
-        return []
-    n_train, n_test = settings["robustness_robots"]
-    tuned = "standardised" in settings["protocols"]
-    return [
-        ("h", 2, "Robustness: constants the identifier does not know"),
-        (
-            "p",
-            (
-                "Every robot above has the nominal constants except mass and inertia; "
-                "a real robot's tyres and damping are not known that well. Here the "
-                "test robots are mismatched: each constant drawn apart, as a factor "
-                f"of its nominal value ({_factor_ranges()}). Each network, under the "
-                "standardised protocol (StandardScaler on features and targets, "
-                "L-BFGS, "
-                + (
-                    "the L2 penalty the swarm tuned for that protocol"
-                    if tuned
-                    else "its default L2 penalty"
-                )
-                + f"), is trained on {n_train} robots with the nominal constants, or "
-                "on the same robots with constants drawn like the test robots' "
-                f"(randomised training), and tested on {n_test} mismatched robots; "
-                "the nominal-trained network on the same test robots with nominal "
-                "constants is the reference. Paper features: the 20-window position "
-                "RMSE; rich: along-track, cross-track and heading error, the mean "
-                "and the RMS of each per window. All features are noise-free: the "
-                "point is the mismatch, not the noise. "
-                f"{_count(settings['robustness_trials'], 'trial')}, each with "
-                "robots and a seed of its own, shared by its conditions; mean ± sd "
-                "over the trials, bias = mean of predicted - true."
-            ),
-        ),
-        ("table", _report.robustness_table(trials)),
-        ("list", _report.robustness_findings(trials)),
-        (
-            "fig",
-            rel["robustness"],
-            "Validation RMSE per condition: nominal against randomised training",
-        ),
-    ]

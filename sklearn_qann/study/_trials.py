@@ -123,33 +123,49 @@ def plan_data(settings, n_jobs=None):
     }
 
 
-def split_label(kind, settings):
-    return (
-        f"{settings['n_train']}/{settings['n_val']} random"
-        if kind == "random"
-        else kind
-    )
+def split_label(kind, settings, fitness_splits=0):
+    if kind != "random":
+        return kind
+    label = f"{settings['n_train']}/{settings['n_val']} random"
+    if fitness_splits:
+        label += f", {fitness_splits}-split fitness"
+    return label
 
 
-def plan_trials(settings, data, tuned):
+def is_randomised(split):
+    """Whether trials of ``split`` (a trials.csv label) draw their own split."""
+    return " random" in split
+
+
+def is_main_random(split):
+    """The randomised split at the swarm's paper fitness (Table 4's rows)."""
+    return split.endswith(" random")
+
+
+def plan_trials(settings, data, tuned, tuned_splits=None):
     """Every trial task, in the order of ``trials.csv``.
 
-    ``tuned[(protocol, network)]`` holds the swarm's best parameters. Kinds:
+    ``tuned[(protocol, network)]`` holds the swarm's best parameters;
+    ``tuned_splits[network]``, those of the paper protocol's search with the
+    ``search_splits``-split fitness, whose trials repeat the randomised
+    splits' at those parameters. Kinds:
     ``"random"`` (randomised splits, both protocols), ``"50/21"`` (the grid
     split, seed varies) and ``"noise"`` (one task per noise level and trial:
     it simulates the pool with that noise and fits both networks, under the
     standardised protocol when it runs, else the paper's, with both
     least-squares variants of :data:`LEAST_SQUARES` on the same
-    measurements).
+    measurements) and ``"learning"`` (the learning curve: the first
+    ``size`` robots of trial j's training set, validated on its validation
+    set; the full size is the randomised split's trial itself).
     """
     seed, epochs = settings["seed"], settings["epochs"]
     pool, F_pool = data["pool"]
     tasks = []
 
-    def add(kind, protocol, network, trial, noise_mm, **arrays):
+    def add(kind, protocol, network, trial, noise_mm, fitness_splits=0, **arrays):
         task = {
             "kind": kind,
-            "split": split_label(kind, settings),
+            "split": split_label(kind, settings, fitness_splits),
             "protocol": protocol,
             "network": network,
             "trial": trial,
@@ -158,9 +174,11 @@ def plan_trials(settings, data, tuned):
             "seed": seed_of(seed, "trial", trial),
             "noise_mm": float(noise_mm),
             "epochs": epochs,
-            "details": trial == 0 and kind == "random",
+            "details": trial == 0 and kind == "random" and not fitness_splits,
             **arrays,
         }
+        if fitness_splits:
+            task["fitness_splits"] = fitness_splits
         task["key"] = task_key(task)
         tasks.append(task)
 
@@ -179,6 +197,21 @@ def plan_trials(settings, data, tuned):
                     F_val=F_pool[va],
                     params=tuned.get((protocol, network), {}),
                 )
+    for network, params in (tuned_splits or {}).items():
+        for trial, (tr, va) in enumerate(data["splits"]):
+            add(
+                "random",
+                "paper",
+                network,
+                trial,
+                0.0,
+                fitness_splits=settings["search_splits"],
+                train=pool[tr],
+                val=pool[va],
+                F_train=F_pool[tr],
+                F_val=F_pool[va],
+                params=params,
+            )
     P, F, P_val, F_val = data["grid"]
     for protocol in settings["protocols"]:
         for trial in range(settings["n_trials"]):
@@ -211,13 +244,36 @@ def plan_trials(settings, data, tuned):
                 val_index=va,
                 params={n: tuned.get((protocol, n), {}) for n in ("QANN", "CANN")},
             )
+    sizes = [n for n in settings["learning_sizes"] if n < settings["n_train"]]
+    for protocol in settings["protocols"]:
+        for size in sizes:
+            for trial in range(settings["learning_trials"]):
+                tr, va = data["splits"][trial]
+                for network in ("QANN", "CANN"):
+                    add(
+                        "learning",
+                        protocol,
+                        network,
+                        trial,
+                        0.0,
+                        train=pool[tr[:size]],
+                        val=pool[va],
+                        F_train=F_pool[tr[:size]],
+                        F_val=F_pool[va],
+                        params=tuned.get((protocol, network), {}),
+                    )
+                    tasks[-1]["key"] = task_key(tasks[-1], size=size)
     return tasks
 
 
-def task_key(task):
+def task_key(task, size=None):
     kind = task["kind"].replace("/", "-")
     if "features" in task:  # the robustness section's feature set
         kind = f"{kind}_{task['features']}"
+    if task.get("fitness_splits"):
+        kind = f"{kind}-splits{task['fitness_splits']}"
+    if size is not None:  # the learning curve's training size
+        kind = f"{kind}{size}"
     return (
         f"{kind}_{task['protocol']}_{task['network']}"
         f"_noise{task['noise_mm']:g}_trial{task['trial']:03d}"
@@ -287,6 +343,12 @@ def fit_network(task, network, protocol, params, train, val, F_train, F_val):
     details = None
     if task["details"]:
         details = {
+            "status": {
+                "n_iter": int(net.n_iter_),
+                "max_iter": int(task["epochs"]),
+                "diverged": bool(net.diverged_),
+                "collapsed": [bool(v) for v in net.collapsed_outputs_],
+            },
             "rmse_curve": curve.tolist(),
             "train": train.tolist(),
             "pred_train": pred_train.tolist(),

@@ -20,6 +20,7 @@ from sklearn_qann.study import _cli, main
         (["--seed", "-3"], "argument --seed: must be >= 0, got -3"),
         (["--n-jobs", "0"], "argument --n-jobs: must not be 0"),
         (["--protocol", "raw"], "argument --protocol: invalid choice: 'raw'"),
+        (["--search-splits", "1"], "argument --search-splits: must be >= 2, got 1"),
         (["--bogus"], "unrecognized arguments: --bogus"),
     ],
 )
@@ -72,6 +73,8 @@ def test_options_map_to_run_study(monkeypatch):
                 "--fresh",
                 "--scheduler",
                 "tcp://h:8786",
+                "--search-splits",
+                "3",
             ]
         )
         == 0
@@ -87,6 +90,7 @@ def test_options_map_to_run_study(monkeypatch):
         n_jobs=2,
         scheduler="tcp://h:8786",
         fresh=True,
+        search_splits=3,
     )
     calls.clear()
     main([])  # the study is the default command, on the quick preset

@@ -52,6 +52,25 @@ def test_a_folder_from_before_an_added_setting_is_no_other_study():
     assert differing_settings(None, new) == list(new)
 
 
+def test_an_additive_setting_adds_work_to_a_folder_without_refusal():
+    new = make_settings(search_splits=3)
+    assert differing_settings(make_settings(), new) == []
+    # Stopping the swarm is no added work: a folder without it is another study.
+    old = {k: v for k, v in new.items() if k != "swarm_patience"}
+    assert differing_settings(old, new) == ["swarm_patience"]
+
+
+def test_the_learning_curve_and_the_swarms_stopping_rule():
+    paper = make_settings("paper")
+    assert paper["learning_sizes"] == [25, 50, 100, 200, 500, 1000]
+    assert paper["learning_trials"] >= 20
+    # Ours stops; the paper protocol's swarm keeps its 100 steps (the run).
+    assert paper["swarm_patience"] == 5 and paper["swarm_tol"] == 1e-4
+    assert paper["search_splits"] == 0
+    s = make_settings(n_trials=2, learning_sizes=[50, 25, 50], learning_trials=9)
+    assert s["learning_sizes"] == [25, 50] and s["learning_trials"] == 2
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
@@ -72,6 +91,17 @@ def test_a_folder_from_before_an_added_setting_is_no_other_study():
         ({"robustness_robots": [100, 0]}, r"robustness_robots must be two integers"),
         ({"robustness_robots": "100,50"}, r"robustness_robots must be two integers"),
         ({"bogus": 1}, r"unknown study setting 'bogus'"),
+        ({"learning_trials": -1}, r"learning_trials must be >= 0, got -1"),
+        (
+            {"learning_sizes": [25, 5000]},
+            r"learning_sizes must be at most n_train \(200\), got 5000",
+        ),
+        ({"learning_sizes": [1]}, r"learning_sizes must be integers >= 2, got 1"),
+        ({"learning_sizes": "25"}, r"learning_sizes must be a list of integers"),
+        ({"swarm_patience": 0}, r"swarm_patience must be >= 1, got 0"),
+        ({"swarm_tol": -1.0}, r"swarm_tol must be a finite number >= 0, got -1.0"),
+        ({"search_splits": 1}, r"search_splits must be 0 \(left out\) or >= 2"),
+        ({"search_splits": -2}, r"search_splits must be >= 0, got -2"),
     ],
 )
 def test_bad_settings_name_the_setting_and_value(kwargs, match):

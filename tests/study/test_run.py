@@ -42,6 +42,9 @@ FIGURES = {
     "trials.png",
     "noise_sweep.png",
     "robustness.png",
+    "residuals_paper.png",
+    "residuals_standardised.png",
+    "learning_curve.png",
 }
 
 
@@ -77,9 +80,16 @@ def test_tiny_study_writes_every_file_table_and_figure(tiny):
     trials = pd.read_csv(out / "trials.csv", keep_default_na=False, na_values=[""])
     # 2 protocols x 3 trials x 2 networks, twice (random and 50/21 splits),
     # then 2 noise levels x 1 trial x (QANN, CANN, 2 least squares), then
-    # 1 robustness trial x 2 feature sets x 2 networks x 3 conditions.
-    assert len(trials) == 12 + 12 + 8 + 12
-    assert set(trials.split) == {"30/10 random", "50/21", "noise", "robustness"}
+    # 1 robustness trial x 2 feature sets x 2 networks x 3 conditions, then
+    # the learning curve: 2 protocols x 1 size below n_train x 3 trials x 2.
+    assert len(trials) == 12 + 12 + 8 + 12 + 12
+    assert set(trials.split) == {
+        "30/10 random",
+        "50/21",
+        "noise",
+        "robustness",
+        "learning",
+    }
     random = trials[trials.split == "30/10 random"]
     pairs = random.groupby(["protocol", "trial"]).seed.nunique()
     assert (pairs == 1).all()  # QANN and CANN of a trial share the seed
@@ -122,7 +132,9 @@ def test_tiny_study_writes_every_file_table_and_figure(tiny):
         "Fit health",
     ):
         assert heading in md
-    assert "0.009149" in md and "0.0195" in md and "mean predictor" in md
+    # Table 3's learning rates exactly as published, not rounded.
+    assert "| 0.0091494 |" in md and "| 0.0050233 |" in md
+    assert "0.0195" in md and "mean predictor" in md
     for method in ("least squares (true forces: oracle)", "least squares (logged"):
         assert md.count(method) >= 3  # the text and one table row per level
     assert "oracle no robot can run" in md
@@ -148,6 +160,151 @@ def test_tiny_study_writes_every_file_table_and_figure(tiny):
         ("is better" in v) or ("no significant difference" in v)
         for v in result.verdicts
     )
+
+
+def test_the_report_opens_with_one_compact_verdict_table(tiny):
+    out, result = tiny
+    md = (out / "report.md").read_text()
+    verdict = md.split("## Verdict\n\n", 1)[1]
+    lines = verdict.splitlines()
+    assert lines[0] == (
+        "| split | protocol | target | verdict | QANN - CANN [95 % CI] | p "
+        "| collapsed QANN / CANN |"
+    )
+    rows = [line for line in lines[2:] if line.startswith("| ")][:8]
+    assert len(rows) == 8 == len(result.comparisons)
+    for row, c in zip(rows, result.comparisons):
+        cells = row.strip("| ").split(" | ")
+        assert cells[:3] == [c["split"], c["protocol"], c["target"]]
+        expected = "no difference" if c["p"] >= 0.05 else None
+        assert cells[3] in ("QANN better", "CANN better", "no difference")
+        assert expected is None or cells[3] == expected
+        assert cells[5] == f"{c['p']:.2g}"
+        n_q, n_c = c["collapsed"]["QANN"], c["collapsed"]["CANN"]
+        assert cells[6] == f"{n_q} / {n_c} of {c['n']}"
+        # A collapsed network is named in the verdict's own sentence.
+        for network, k in c["collapsed"].items():
+            if k:
+                assert (
+                    f"{network} collapsed to a constant prediction in {k}"
+                    in (c["verdict"])
+                )
+    # The sentences follow the table, one per row.
+    assert md.index("| split | protocol | target | verdict") < md.index(
+        result.verdicts[0]
+    )
+
+
+def test_the_report_tests_the_papers_claims(tiny):
+    out, _ = tiny
+    md = (out / "report.md").read_text()
+    section = md.split("## What this means for the paper's claims", 1)[1]
+    section = section.split("\n## ", 1)[0]
+    assert "| protocol | claim | paper | this study | status | test |" in section
+    rows = [line for line in section.splitlines() if line.startswith("| paper |")]
+    assert len(rows) == 5  # five claims under the paper protocol
+    statuses = {row.split(" | ")[4] for row in rows}
+    assert statuses <= {"reproduced", "not reproduced", "not testable here"}
+    assert "0.0195 against 0.125 kg m^2 (-84.4 %)" in section
+
+
+def test_the_learning_curve_reuses_the_randomised_trials_at_full_size(tiny):
+    out, result = tiny
+    from sklearn_qann.study._findings import learning_rows, learning_table
+
+    trials = result.trials
+    rows = learning_rows(trials, result.settings)
+    assert sorted(rows.n_train.unique()) == [25, 30]
+    full = rows[rows.n_train == 30]
+    assert set(full.split) == {"30/10 random"} and len(full) == 12
+    # Size 25: the first 25 of trial j's training robots, its validation set.
+    part = rows[rows.n_train == 25]
+    assert part.groupby(["protocol", "network"]).trial.nunique().eq(3).all()
+    table = learning_table(trials, result.settings)
+    assert len(table) == 2 * 2 * 2  # protocols x sizes x targets
+    assert len(result.learning) == 4  # protocols x targets
+    md = (out / "report.md").read_text()
+    assert "## Where the two networks cross: the learning curve" in md
+    for sentence in result.learning:
+        assert sentence in md
+
+
+def test_the_first_trials_do_not_depend_on_the_number_of_trials(tiny, tmp_path):
+    out, result = tiny
+    fewer = run_study(out=tmp_path / "two", **{**TINY, "n_trials": 2})
+    keys = ["split", "protocol", "network", "trial", "noise_mm"]
+    for split in ("30/10 random", "50/21"):
+        a = result.trials[(result.trials.split == split) & (result.trials.trial < 2)]
+        b = fewer.trials[fewer.trials.split == split]
+        a, b = (x.sort_values(keys).reset_index(drop=True) for x in (a, b))
+        pd.testing.assert_frame_equal(
+            a.dropna(axis=1, how="all"), b.dropna(axis=1, how="all")
+        )
+
+
+def test_the_compute_log_times_every_phase(tiny):
+    out, _ = tiny
+    log = json.loads((out / "compute.json").read_text())
+    (inv,) = log["invocations"]
+    assert inv["wall_seconds"] > 0 and inv["cpu_count"] == os.cpu_count()
+    phases = set(inv["phases"])
+    assert {"simulate the robots", "search paper QANN", "search standardised CANN"} <= (
+        phases
+    )
+    assert any(p.startswith("trials (") for p in phases)
+    md = (out / "report.md").read_text()
+    assert f"- wall time: {inv['wall_seconds']:.0f} s (" in md
+    assert "| invocation | started (UTC) | commit | phase | wall [s] |" in md
+
+
+def test_a_multi_split_fitness_adds_its_section_to_a_finished_folder(tiny, tmp_path):
+    out, result = tiny
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    before = pd.read_csv(copy / "trials.csv")
+    more = run_study(out=copy, **{**TINY, "search_splits": 2})
+    # Nothing that was there changes; the new search and its trials are added.
+    label = "30/10 random, 2-split fitness"
+    after = pd.read_csv(copy / "trials.csv")
+    pd.testing.assert_frame_equal(
+        after[after.split != label].dropna(axis=1, how="all").reset_index(drop=True),
+        before.dropna(axis=1, how="all"),
+    )
+    added = more.trials[more.trials.split == label]
+    assert len(added) == 3 * 2 and set(added.protocol) == {"paper"}
+    assert set(more.split_searches) == {"QANN", "CANN"}
+    assert (copy / "cv_results" / "paper_QANN_splits2.csv").exists()
+    record = more.split_searches["QANN"]
+    assert record["splits"] == 2
+    cv = pd.read_csv(copy / "cv_results" / "paper_QANN_splits2.csv")
+    assert {"split0_test_score", "split1_test_score"} <= set(cv.columns)
+    md = (copy / "report.md").read_text()
+    section = md.split("## How fragile the tuned learning rate is", 1)[1]
+    assert section.count("| mean over 2 splits |") == 2
+    assert section.count("| one split (the paper's) |") == 2
+    log = json.loads((copy / "compute.json").read_text())
+    assert [i["search_splits"] for i in log["invocations"]] == [0, 2]
+    assert "(--search-splits 2)" in md
+
+
+def test_our_swarm_stops_when_converged_and_the_papers_runs_all_steps(tmp_path):
+    result = run_study(
+        out=tmp_path / "stop",
+        **{
+            **TINY,
+            "n_trials": 1,
+            "n_iterations": 6,
+            "swarm_patience": 2,
+            "swarm_tol": 10.0,  # no step improves that much: stop at once
+            "robustness_trials": 0,
+            "learning_trials": 0,
+        },
+    )
+    for network in ("QANN", "CANN"):
+        paper = result.searches[("paper", network)]
+        ours = result.searches[("standardised", network)]
+        assert paper["n_steps"] == 6 and not paper["stopped_early"]
+        assert ours["n_steps"] == 3 and ours["stopped_early"]
 
 
 def test_tiny_study_has_the_robustness_section(tiny):
@@ -266,7 +423,8 @@ def test_another_configuration_is_refused_unless_fresh(tiny, tmp_path):
     out, _ = tiny
     before = _files(out)
     with pytest.raises(
-        StudyError, match=r"holds another study \(different n_trials\).*--fresh"
+        StudyError,
+        match=r"holds another study \(different n_trials, learning_trials\).*--fresh",
     ):
         run_study(out=out, **{**TINY, "n_trials": 2})
     assert _files(out) == before
@@ -308,6 +466,9 @@ def test_diverging_fits_under_the_paper_protocol_are_recorded():
         "protocols": ["paper"],
         "noise_mm": [0.0],
         "noise_trials": 1,
+        "learning_sizes": [20],
+        "learning_trials": 0,
+        "search_splits": 0,
     }
     data = plan_data(settings)
     tuned = {
@@ -365,6 +526,11 @@ def test_a_killed_study_resumes_to_identical_trials(tmp_path):
     n_done = len(list(records.glob("*.json")))
     run_study(out=killed, **settings)
     assert len(list(records.glob("*.json"))) > n_done
+    # The killed invocation's timed phases are kept beside the resumed one's.
+    first, second = json.loads((killed / "compute.json").read_text())["invocations"]
+    assert "search standardised QANN" in first["phases"]
+    assert first["wall_seconds"] > 0
+    assert not any(p.startswith("search") for p in second["phases"])
 
     clean = tmp_path / "clean"
     run_study(out=clean, **settings)
