@@ -179,12 +179,16 @@ def _search(settings, data, protocol, network, store, work, n_jobs, progress, sp
         if protocol == "paper":  # scores in the targets' units, not sds
             tol *= float(np.mean(P.std(axis=0)))
         search.update(patience=settings["swarm_patience"], tol=tol)
+    # Full-batch gd for 5000 epochs is the paper protocol's cost: its swarm
+    # trains in search_dtype; L-BFGS's line searches keep float64.
+    dtype = settings["search_dtype"] if protocol == "paper" else None
     pipe = make_identification_pipeline(
         network,
         protocol,
         search=search,
         random_state=seed_of(seed, "search-net"),
         max_iter=settings["epochs"],
+        dtype=dtype,
     )
     start = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
@@ -202,6 +206,7 @@ def _search(settings, data, protocol, network, store, work, n_jobs, progress, sp
         "protocol": protocol,
         "network": network,
         "splits": splits,
+        "dtype": dtype or "float64",
         "param": param,
         "best_value": float(fitted.best_params_[param]),
         "best_score": float(fitted.best_score_),
@@ -299,6 +304,7 @@ def run_study(
     swarm_patience=None,
     swarm_tol=None,
     search_splits=None,
+    search_dtype=None,
     protocols=None,
     seed=None,
     n_jobs=None,
@@ -363,6 +369,9 @@ def run_study(
         splits (stopped like the standardised swarm), and run the randomised
         trials at those values. Its work adds to a folder without
         replacing any.
+    search_dtype : {"float32", "float64"}, default=None
+        The precision the paper protocol's swarms train their candidates in
+        (preset: float32); the trials train in float64.
     protocols : {"both", "paper", "standardised"} or list, default=None
         Which protocols (preset: both).
     seed : int, default=None
@@ -413,6 +422,7 @@ def run_study(
         swarm_patience=swarm_patience,
         swarm_tol=swarm_tol,
         search_splits=search_splits,
+        search_dtype=search_dtype,
         protocols=protocols,
         seed=seed,
     )

@@ -86,8 +86,9 @@ def report_blocks(
                 "hold-out split by RMSE (the paper's fitness): in the targets' units "
                 "under the paper protocol, in standardised units under the standardised "
                 "one. L-BFGS has no learning rate: under the standardised protocol the "
-                "swarm tunes its L2 penalty alpha. The paper's values are Table 3's, "
-                "as published."
+                "swarm tunes its L2 penalty alpha. The paper protocol's swarm trains "
+                f"its candidates in {s['search_dtype']} (the trials in float64). The "
+                "paper's values are Table 3's, as published."
             ),
         ),
         ("table", _report.table3(searches)),

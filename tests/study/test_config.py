@@ -67,6 +67,7 @@ def test_the_learning_curve_and_the_swarms_stopping_rule():
     # Ours stops; the paper protocol's swarm keeps its 100 steps (the run).
     assert paper["swarm_patience"] == 5 and paper["swarm_tol"] == 1e-4
     assert paper["search_splits"] == 0
+    assert paper["search_dtype"] == "float32"
     s = make_settings(n_trials=2, learning_sizes=[50, 25, 50], learning_trials=9)
     assert s["learning_sizes"] == [25, 50] and s["learning_trials"] == 2
 
@@ -102,6 +103,10 @@ def test_the_learning_curve_and_the_swarms_stopping_rule():
         ({"swarm_tol": -1.0}, r"swarm_tol must be a finite number >= 0, got -1.0"),
         ({"search_splits": 1}, r"search_splits must be 0 \(left out\) or >= 2"),
         ({"search_splits": -2}, r"search_splits must be >= 0, got -2"),
+        (
+            {"search_dtype": "float16"},
+            r"search_dtype must be 'float32' or 'float64', got 'float16'",
+        ),
     ],
 )
 def test_bad_settings_name_the_setting_and_value(kwargs, match):

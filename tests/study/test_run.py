@@ -305,6 +305,8 @@ def test_our_swarm_stops_when_converged_and_the_papers_runs_all_steps(tmp_path):
         ours = result.searches[("standardised", network)]
         assert paper["n_steps"] == 6 and not paper["stopped_early"]
         assert ours["n_steps"] == 3 and ours["stopped_early"]
+        # The paper's gd swarm trains in float32; L-BFGS keeps float64.
+        assert paper["dtype"] == "float32" and ours["dtype"] == "float64"
 
 
 def test_tiny_study_has_the_robustness_section(tiny):
