@@ -513,13 +513,17 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         A fresh full-batch ``gd`` fit on the fused kernels takes the same
         epochs as :func:`._solvers.run_first_order` (equal to 1e-9,
         ``tests/networks/test_population.py``), with a compiled step and
-        records in place of that loop's NumPy work an epoch.
+        records in place of that loop's NumPy work an epoch. A fresh
+        ``lbfgs`` fit takes SciPy's L-BFGS-B steps in compiled code
+        (:mod:`._population_lbfgs`, equal to 1e-9 over 40 iterations,
+        ``tests/networks/test_population_lbfgs.py``), without SciPy's
+        per-iteration Python calls: 0.7x of its time on the study's fits.
         """
         return (
             kernel is not None
             and reset
             and not incremental
-            and self.solver == "gd"
+            and self.solver in ("gd", "lbfgs")
             and not early_stopping
             and not self.verbose
         )

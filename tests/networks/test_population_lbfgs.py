@@ -9,7 +9,19 @@ from sklearn.datasets import make_friedman1
 from sklearn.exceptions import ConvergenceWarning
 
 from sklearn_qann import CANNRegressor, QANNRegressor
-from sklearn_qann.networks import _population
+from sklearn_qann.networks import _population, _regressors
+
+
+@pytest.fixture(autouse=True)
+def _single_fits_through_scipy(monkeypatch):
+    # A plain lbfgs fit trains as a population of one; the references here
+    # are SciPy's L-BFGS-B (_solvers.run_lbfgs), which the population must
+    # follow.
+    monkeypatch.setattr(
+        _regressors._BaseQuantumMLP,
+        "_trains_alone_as_population",
+        lambda self, *args: False,
+    )
 
 
 def _data(n=200):
@@ -110,3 +122,22 @@ def test_a_non_finite_start_ends_as_in_a_single_fit():
         for attr in ATTRIBUTES:
             assert getattr(pop, attr) == getattr(one, attr), attr
         np.testing.assert_array_equal(pop.coefs_[0], one.coefs_[0])
+
+
+def test_a_single_lbfgs_fit_is_a_population_of_one(monkeypatch):
+    # Outside the fixture above: fit() takes the compiled L-BFGS, the same
+    # steps as fit_population's member and SciPy's fit to rounding.
+    monkeypatch.undo()
+    X, Y = _data()
+    net = CANNRegressor(solver="lbfgs", max_iter=40, tol=0, random_state=0)
+    one = clone(net).fit(X, Y)
+    (member,) = net.fit_population(X, Y, [{"alpha": net.alpha}])
+    np.testing.assert_array_equal(one.loss_curve_, member.loss_curve_)
+    monkeypatch.setattr(
+        _regressors._BaseQuantumMLP,
+        "_trains_alone_as_population",
+        lambda self, *args: False,
+    )
+    scipy_fit = clone(net).fit(X, Y)
+    assert not np.array_equal(one.loss_curve_, scipy_fit.loss_curve_)
+    np.testing.assert_allclose(one.loss_curve_, scipy_fit.loss_curve_, rtol=1e-9)
