@@ -122,7 +122,10 @@ def mlp_epoch(n, H, epochs):
     return best
 
 
-@njit(**_fused._OPTIONS)
+# Not cached on disk: a cached kernel of a script loaded by path (the tests
+# load it so) fails to load in the next process ("No module named
+# '<dynamic>'").
+@njit(**{**_fused._OPTIONS, "cache": False})
 def _activations(Z, A, D, code, c, bias, bits):
     prefer_vector_width()
     mxcsr = flush_subnormals()

@@ -71,3 +71,25 @@ def test_robots():
         for k in range(5)
     ]
     return np.column_stack([mass, inertia]), runs
+
+
+@pytest.fixture(scope="session")
+def coverage_band():
+    """The share of ``n_test`` points a split-conformal interval may cover.
+
+    With ``n_calibration`` scores, the coverage given the calibration set is
+    Beta(k, n + 1 - k) distributed, k = ceil((n + 1) * confidence) (Vovk
+    2012; Angelopoulos & Bates 2021, sec. 3.2), and the count covered among
+    ``n_test`` fresh points is beta-binomial. The band holds 99.9 % of it: a
+    well-calibrated interval falls outside it once in a thousand draws, and
+    one that misses its confidence by a few points does not fall inside.
+    """
+    from scipy.stats import betabinom
+
+    def band(n_test, n_calibration, confidence=0.9, level=0.999):
+        k = int(np.ceil((n_calibration + 1) * confidence))
+        count = betabinom(n_test, k, n_calibration + 1 - k)
+        tail = (1 - level) / 2
+        return count.ppf(tail) / n_test, count.ppf(1 - tail) / n_test
+
+    return band

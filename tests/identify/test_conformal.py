@@ -90,3 +90,20 @@ def test_single_run_intervals_equal_mapies(small_identifier):
         _, bounds = mapie.predict_interval(F[:10])
         np.testing.assert_allclose(bounds[:, 0, 0], ours[:, j] - q[j], rtol=1e-12)
         np.testing.assert_allclose(bounds[:, 1, 0], ours[:, j] + q[j], rtol=1e-12)
+
+
+def test_the_tests_coverage_band_holds_exchangeable_draws(coverage_band):
+    # The band the coverage tests use: a calibrated interval lands inside it
+    # in about 99.9 % of draws, a miscalibrated one does not.
+    low, high = coverage_band(200, 1000)
+    assert low < 0.9 < high
+    assert not low <= 0.8 and not 0.98 <= high
+    rng = np.random.default_rng(0)
+    k = int(np.ceil(1001 * 0.9))
+    outside = 0
+    for _ in range(2000):
+        cal, test = rng.random(1000), rng.random(200)
+        q = np.sort(cal)[k - 1]
+        covered = np.mean(test <= q)
+        outside += not low <= covered <= high
+    assert outside <= 10  # 2 expected in 2000 draws

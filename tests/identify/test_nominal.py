@@ -48,12 +48,15 @@ def test_single_logs_meet_the_accuracy_targets(identifier, single_runs):
         assert rmse[j] <= THRESHOLDS[target], (target, rmse[j])
 
 
-def test_ninety_percent_intervals_cover_85_to_95_percent(identifier, single_runs):
+def test_ninety_percent_intervals_cover_ninety_percent(
+    identifier, single_runs, coverage_band
+):
     X, truth = single_runs
     intervals = identifier.predict_interval(X, confidence=0.9)
     covered = (intervals[..., 0] <= truth) & (truth <= intervals[..., 1])
+    low, high = coverage_band(len(truth), identifier.n_calibration)
     for j, target in enumerate(identifier.targets_):
-        assert 0.85 <= covered[:, j].mean() <= 0.95, (target, covered[:, j].mean())
+        assert low <= covered[:, j].mean() <= high, (target, covered[:, j].mean())
 
 
 def test_five_runs_combined_beat_one_run(identifier, single_runs, test_robots):
@@ -76,12 +79,13 @@ def test_five_runs_combined_beat_one_run(identifier, single_runs, test_robots):
     assert (np.asarray(widths)[0] < one_run).all()  # the interval narrows
 
 
-def test_the_file_carries_what_it_was_trained_to(identifier):
+def test_the_file_carries_what_it_was_trained_to(identifier, coverage_band):
     v = identifier.validation_
     assert v["n_robots"] == 500
+    low, high = coverage_band(500, identifier.n_calibration)
     for target in identifier.targets_:
         assert v["rmse"][target] <= THRESHOLDS[target]
-        assert 0.85 <= v["coverage"][target] <= 0.95
+        assert low <= v["coverage"][target] <= high
         assert v["rmse_5_runs"][target] < v["rmse"][target]
     assert identifier.config_.noise_mm == 1.0
     assert identifier.config_.features == "paper"

@@ -64,14 +64,15 @@ def _evaluate(identifier, robots, run):
 
 
 def test_randomised_training_identifies_mismatched_robots(
-    default_identifier_file, mismatched
+    default_identifier_file, mismatched, coverage_band
 ):
     identifier = load_identifier(default_identifier_file)
     assert identifier.config_.nuisances == tuple(n for n, _ in NUISANCE_RANGES)
     rmse, covered = _evaluate(identifier, *mismatched)
+    low, high = coverage_band(len(mismatched[0]["mass"]), identifier.n_calibration)
     for target, limit in THRESHOLDS.items():
         assert rmse[target] <= limit, (target, rmse[target])
-        assert 0.85 <= covered[target] <= 0.95, (target, covered[target])
+        assert low <= covered[target] <= high, (target, covered[target])
 
 
 def test_nominal_training_is_confidently_wrong_on_them(

@@ -28,3 +28,24 @@ def assert_same_routes():
             np.testing.assert_allclose(compiled, numpy, rtol=1e-9, atol=1e-12)
 
     return check
+
+
+@pytest.fixture
+def assert_as_stored():
+    """Equal to a stored reference, to the last bits of the CPU's math routines.
+
+    The references were computed on a Xeon with AVX-512. On an AMD EPYC with
+    AVX2 the same code gives values that differ from them by up to 5e-14
+    relative, 1e-14 absolute where a state crosses zero (the last bits of
+    float64 sin, cos and friends depend on the CPU); any change of the model
+    moves them by far more.
+    """
+
+    def check(actual, stored, err_msg=""):
+        stored = np.asarray(stored)
+        scale = np.max(np.abs(stored[np.isfinite(stored)]), initial=0.0)
+        np.testing.assert_allclose(
+            actual, stored, rtol=1e-12, atol=1e-12 * scale, err_msg=err_msg
+        )
+
+    return check

@@ -3,7 +3,8 @@
 ``data/reference_features.npy`` and ``data/reference_short_run.npy`` were
 computed with the code of commit bfe466d, before any of this existed (the
 script is ``_reference_runs`` below, unchanged): the default model must still
-give them to the bit.
+give them (to the bit on the machine that stored them, to the last bits of
+the CPU's math routines elsewhere: the ``assert_as_stored`` fixture).
 """
 
 from contextlib import nullcontext
@@ -105,10 +106,12 @@ def _reference_runs(**extra):
     ],
     ids=["defaults", "lags-0-friction-inf-columns", "default-valued-columns"],
 )
-def test_lags_off_and_no_friction_limit_give_todays_features(route, extra):
+def test_lags_off_and_no_friction_limit_give_todays_features(
+    route, extra, assert_as_stored
+):
     feats, rec = _reference_runs(**extra)
-    np.testing.assert_array_equal(feats, np.load(DATA / "reference_features.npy"))
-    np.testing.assert_array_equal(rec, np.load(DATA / "reference_short_run.npy"))
+    assert_as_stored(feats, np.load(DATA / "reference_features.npy"))
+    assert_as_stored(rec, np.load(DATA / "reference_short_run.npy"))
 
 
 # -- per-robot constants: the robot alone, to the bit ------------------------------

@@ -3,8 +3,9 @@
 ``data/reference_paper_routes.npz`` holds the paper features of every route
 (the transformer, :func:`log_profiles`, :func:`tracking_error_profile`) as
 the code computed them before ``features=`` existed (the script is
-``_paper_runs`` below, unchanged): the default must still give them to the
-bit.
+``_paper_runs`` below, unchanged): the default must still give them, to the
+bit on the machine that stored them and to the last bits of the CPU's math
+routines elsewhere (the ``assert_as_stored`` fixture).
 """
 
 import math
@@ -163,20 +164,20 @@ def _paper_runs():
     return out
 
 
-def test_paper_features_of_every_route_are_todays_to_the_bit():
+def test_paper_features_of_every_route_are_todays(assert_as_stored):
     stored = np.load(DATA / "reference_paper_routes.npz")
     now = _paper_runs()
     assert sorted(now) == sorted(stored.files)
     for name in stored.files:
-        np.testing.assert_array_equal(now[name], stored[name], err_msg=name)
+        assert_as_stored(now[name], stored[name], err_msg=name)
 
 
-def test_explicit_paper_and_a_heading_noise_change_nothing():
+def test_explicit_paper_and_a_heading_noise_change_nothing(assert_as_stored):
     stored = np.load(DATA / "reference_paper_routes.npz")
     explicit = CarLikeRobotSimulator(
         noise_std=0.002, random_state=7, features="paper"
     ).transform(ROBOTS)
-    np.testing.assert_array_equal(explicit, stored["transform_noise"])
+    assert_as_stored(explicit, stored["transform_noise"])
     result = simulate(
         ROBOTS[:, 0], ROBOTS[:, 1], constants={"lf": [0.2, 0.18, 0.22, 0.21]}
     )
@@ -190,7 +191,7 @@ def test_explicit_paper_and_a_heading_noise_change_nothing():
             features="paper",
             random_state=3,
         )
-        np.testing.assert_array_equal(again, stored["log_profiles_noise"])
+        assert_as_stored(again, stored["log_profiles_noise"])
 
 
 def _reference_features_cases():
@@ -218,8 +219,8 @@ def _reference_features_cases():
     )
 
 
-def test_paper_is_the_stored_reference_features():
-    np.testing.assert_array_equal(
+def test_paper_is_the_stored_reference_features(assert_as_stored):
+    assert_as_stored(
         _reference_features_cases(), np.load(DATA / "reference_features.npy")
     )
 

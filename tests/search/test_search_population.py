@@ -11,7 +11,7 @@ from sklearn.linear_model import Ridge
 from sklearn.model_selection import KFold
 
 from sklearn_qann import PSOSearchCV, QANNRegressor
-from sklearn_qann.networks import _population, _population_cache
+from sklearn_qann.networks import _population, _population_cache, _regressors
 from sklearn_qann.search import Real
 
 
@@ -109,6 +109,13 @@ def test_lbfgs_population_search_equals_one_at_a_time(monkeypatch):
         return real(network, inits, *args)
 
     monkeypatch.setattr(_population, "train_chunk_lbfgs", spy)
+    # Single fits (one at a time, and the refit) through SciPy's L-BFGS-B,
+    # the reference, not as populations of one.
+    monkeypatch.setattr(
+        _regressors._BaseQuantumMLP,
+        "_trains_alone_as_population",
+        lambda self, *args: False,
+    )
 
     def search(population):
         return PSOSearchCV(
