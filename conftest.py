@@ -19,3 +19,23 @@ else:
     settings.register_profile("ci", derandomize=True, print_blob=True)
     if os.environ.get("CI"):
         settings.load_profile("ci")
+
+
+import pytest  # noqa: E402  (after the environment above)
+
+
+@pytest.fixture
+def single_fits_not_as_populations(monkeypatch):
+    """Single ``gd`` and ``lbfgs`` fits through the general loops.
+
+    A plain fit on the fused kernels trains as a population of one; tests
+    whose reference is the general first-order loop or SciPy's L-BFGS-B
+    (``_solvers.run_first_order``, ``_solvers.run_lbfgs``) switch that off.
+    """
+    from sklearn_qann.networks import _regressors
+
+    monkeypatch.setattr(
+        _regressors._BaseQuantumMLP,
+        "_trains_alone_as_population",
+        lambda self, *args: False,
+    )

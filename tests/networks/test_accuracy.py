@@ -54,7 +54,9 @@ _LEVEL = {
         strict=False,
         reason=(
             "issue 7: the CANN's median ratio on this set is within seed noise "
-            "of 1.0 (1.03 on friedman1, 1.00 on diabetes over five triples)"
+            "of 1.0 (1.03 on friedman1, 1.00 on diabetes over five triples), "
+            "so not strict; test_default_fit_is_level_with_mlpregressor holds "
+            "it to 1.1"
         ),
     )
     for pair in (("friedman1", "CANNRegressor"), ("diabetes", "CANNRegressor"))

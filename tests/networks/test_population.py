@@ -10,17 +10,9 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn_qann import CANNRegressor, QANNRegressor
 from sklearn_qann.networks import _population, _population_cache, _regressors
 
-
-@pytest.fixture(autouse=True)
-def _single_fits_in_the_general_loop(monkeypatch):
-    # A plain gd fit trains as a population of one; the references here are
-    # the general first-order loop (_solvers.run_first_order), which the
-    # population must equal.
-    monkeypatch.setattr(
-        _regressors._BaseQuantumMLP,
-        "_trains_alone_as_population",
-        lambda self, *args: False,
-    )
+# The references are the general first-order loop, which the population
+# must equal.
+pytestmark = pytest.mark.usefixtures("single_fits_not_as_populations")
 
 
 def _data(n=200, seed=0):

@@ -11,17 +11,8 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn_qann import CANNRegressor, QANNRegressor
 from sklearn_qann.networks import _population, _regressors
 
-
-@pytest.fixture(autouse=True)
-def _single_fits_through_scipy(monkeypatch):
-    # A plain lbfgs fit trains as a population of one; the references here
-    # are SciPy's L-BFGS-B (_solvers.run_lbfgs), which the population must
-    # follow.
-    monkeypatch.setattr(
-        _regressors._BaseQuantumMLP,
-        "_trains_alone_as_population",
-        lambda self, *args: False,
-    )
+# The references are SciPy's L-BFGS-B fits, which the population must follow.
+pytestmark = pytest.mark.usefixtures("single_fits_not_as_populations")
 
 
 def _data(n=200):
@@ -134,9 +125,7 @@ def test_a_single_lbfgs_fit_is_a_population_of_one(monkeypatch):
     (member,) = net.fit_population(X, Y, [{"alpha": net.alpha}])
     np.testing.assert_array_equal(one.loss_curve_, member.loss_curve_)
     monkeypatch.setattr(
-        _regressors._BaseQuantumMLP,
-        "_trains_alone_as_population",
-        lambda self, *args: False,
+        _regressors._BaseQuantumMLP, "_trains_alone_as_population", lambda *a: False
     )
     scipy_fit = clone(net).fit(X, Y)
     assert not np.array_equal(one.loss_curve_, scipy_fit.loss_curve_)

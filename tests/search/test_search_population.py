@@ -11,7 +11,7 @@ from sklearn.linear_model import Ridge
 from sklearn.model_selection import KFold
 
 from sklearn_qann import PSOSearchCV, QANNRegressor
-from sklearn_qann.networks import _population, _population_cache, _regressors
+from sklearn_qann.networks import _population, _population_cache
 from sklearn_qann.search import Real
 
 
@@ -99,6 +99,9 @@ def test_population_is_used_and_skipped_where_it_must(monkeypatch):
     )
 
 
+# Single fits (one at a time, and the refit) through SciPy's L-BFGS-B, the
+# reference, not as populations of one.
+@pytest.mark.usefixtures("single_fits_not_as_populations")
 def test_lbfgs_population_search_equals_one_at_a_time(monkeypatch):
     X, Y = _data()
     chunks = []
@@ -109,13 +112,6 @@ def test_lbfgs_population_search_equals_one_at_a_time(monkeypatch):
         return real(network, inits, *args)
 
     monkeypatch.setattr(_population, "train_chunk_lbfgs", spy)
-    # Single fits (one at a time, and the refit) through SciPy's L-BFGS-B,
-    # the reference, not as populations of one.
-    monkeypatch.setattr(
-        _regressors._BaseQuantumMLP,
-        "_trains_alone_as_population",
-        lambda self, *args: False,
-    )
 
     def search(population):
         return PSOSearchCV(
