@@ -710,7 +710,8 @@ _PARAMS_DOC = """
     solver : {{'gd', 'sgd', 'adam', 'lbfgs'}}, default='gd'
         'gd' is full-batch gradient descent (the paper's), 'sgd' mini-batch
         gradient descent with momentum, 'adam' the Adam optimiser and 'lbfgs'
-        SciPy's L-BFGS-B.
+        L-BFGS-B (SciPy's steps; compiled on the fused kernels, see
+        ``engine``).
     alpha : float, default=0.0
         Strength of the L2 penalty on the weights.
     batch_size : int or 'auto', default='auto'
