@@ -123,26 +123,18 @@ def compare(dataset, estimators=ESTIMATORS, seeds=SEEDS, n_jobs=None, params=Non
 def triple_ratios(dataset, n_triples=5, n_jobs=None, params=None):
     """``{estimator: ratios}``, one row per disjoint seed triple.
 
-    Row ``k`` is the estimator's best-of-3 validation RMSE per target over
-    the seeds ``3k, 3k + 1, 3k + 2`` as a ratio to MLPRegressor's best over
-    the same seeds: :func:`compare`'s figure, repeated ``n_triples`` times
-    in one parallel batch.
+    Row ``k`` is :func:`compare`'s figure on the seeds ``3k, 3k + 1, 3k + 2``:
+    the estimator's best-of-3 validation RMSE per target as a ratio to
+    MLPRegressor's best over the same seeds.
     """
-    data = load(dataset)
-    seeds = range(3 * n_triples)
-    jobs = [(name, seed) for name in ESTIMATORS for seed in seeds]
-    results = Parallel(n_jobs=n_jobs)(
-        delayed(fit_and_score)(name, data, seed, params) for name, seed in jobs
-    )
-    rmse = {
-        name: np.array([r for (n, _), (r, _) in zip(jobs, results) if n == name])
+    tables = [
+        compare(dataset, seeds=range(3 * k, 3 * k + 3), n_jobs=n_jobs, params=params)
+        for k in range(n_triples)
+    ]
+    return {
+        name: np.array([t[name][0] / t["MLPRegressor"][0] for t in tables])
         for name in ESTIMATORS
     }
-    best = {
-        name: values.reshape(n_triples, 3, -1).min(axis=1)
-        for name, values in rmse.items()
-    }
-    return {name: best[name] / best["MLPRegressor"] for name in ESTIMATORS}
 
 
 def main(argv=None):
