@@ -4,7 +4,10 @@ Identify a robot from its logs
 
 The package's main job on a real robot: describe the robot, train an
 identifier on simulated logs that are as noisy as the robot's, then read the
-robot's logged runs and estimate its mass and yaw inertia with intervals.
+robot's logged runs and estimate its mass and yaw inertia with intervals, in
+three stages: the network's estimate from the log's features, a refinement
+that fits the simulated run to the logged poses, and a model check of the
+fit's residuals against the log's own noise.
 
 Here the "real" robot is simulated too, so that the estimates can be checked
 against the truth: three robots, each run five times along the reference
@@ -33,13 +36,16 @@ from sklearn_qann.robot import log_from_simulation, read_log, simulate, write_lo
 config = RobotConfig()
 identifier = RobotIdentifier(
     config=config,
-    n_robots=1500,
-    n_calibration=300,
-    n_validation=200,
+    n_robots=1000,
+    n_calibration=200,
+    n_validation=100,
+    n_refined=100,
     max_runs=5,
     random_state=0,
 ).fit()
-print(identifier.validation_["rmse"], identifier.validation_["coverage"])
+v = identifier.validation_
+print("network:", v["rmse"], "refined:", v["rmse_refined"])
+print("refined 90 % intervals cover", v["coverage_refined"])
 
 # %%
 # Log runs of three robots
@@ -64,36 +70,37 @@ print(f"MCAP log: {len(mcap)} samples over {mcap['t'].iloc[-1]:.2f} s")
 # %%
 # Identify each run, and each robot from its five runs
 # ----------------------------------------------------
-# ``profile`` turns a log into the simulator's features; ``predict_interval``
-# gives 90 % split-conformal intervals for one run, ``predict_combined`` one
-# estimate from several runs of one robot, with an interval calibrated for
-# that many runs.
+# ``identify`` takes the logs through the three stages: each run alone, and
+# with ``same_robot=True`` one more result from a joint fit of the five runs
+# (one robot, shared constants), its interval narrower. Each result says
+# whether the model check passed (``fit``), the residual of the fit and the
+# noise read from the log. ``refine=False`` gives the network alone.
 fig, axes = plt.subplots(1, 2, figsize=(10, 4))
 for i, (mass, inertia) in enumerate(truth):
-    X = np.array([identifier.profile(read_log(files[i, r])) for r in range(5)])
-    single = identifier.predict_interval(X, confidence=0.9)
-    combined = identifier.predict_combined(X, confidence=0.9)
+    logs = [read_log(files[i, r]) for r in range(5)]
+    *single, joint = identifier.identify(logs, same_robot=True, confidence=0.9)
+    network = identifier.identify(logs, refine=False, confidence=0.9)
+    print(
+        f"robot {i}: fit {[r.fit for r in single]}, residual "
+        f"{single[0].residual_mm:.2f} mm, noise {single[0].noise_mm:.2f} mm"
+    )
     for j, ax in enumerate(axes):
         value = (mass, inertia)[j]
-        estimates = single[:, j].mean(axis=1)
-        errors = (single[:, j, 1] - single[:, j, 0]) / 2
-        ax.errorbar(
-            i + np.linspace(-0.3, 0.1, 5),
-            estimates - value,
-            yerr=errors,
-            fmt="o",
-            color="tab:blue",
-            label="one run" if i == 0 else None,
-        )
-        half = (combined.interval[j, 1] - combined.interval[j, 0]) / 2
-        ax.errorbar(
-            i + 0.25,
-            combined.estimate[j] - value,
-            yerr=half,
-            fmt="s",
-            color="tab:red",
-            label="five runs combined" if i == 0 else None,
-        )
+        for results, offset, color, label in (
+            (network, -0.3, "tab:gray", "network, one run"),
+            (single, -0.05, "tab:blue", "refined, one run"),
+            ([joint], 0.3, "tab:red", "refined, five runs jointly"),
+        ):
+            estimates = np.array([r.estimate[j] for r in results])
+            halves = np.array([np.diff(r.interval[j])[0] / 2 for r in results])
+            ax.errorbar(
+                i + offset + np.linspace(0, 0.15, len(results)),
+                estimates - value,
+                yerr=halves,
+                fmt="o",
+                color=color,
+                label=label if i == 0 else None,
+            )
 for ax, name in zip(axes, ["mass error [kg]", "inertia error [kg m$^2$]"]):
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set(xticks=range(3), xticklabels=[f"robot {i}" for i in range(3)], ylabel=name)
@@ -104,9 +111,10 @@ fig.tight_layout()
 # %%
 # The same from the command line
 # ------------------------------
-# ``sklearn-qann train --out identifier.skops`` trains the default identifier
+# ``sklearn-qann train --out identifier.npz`` trains the default identifier
 # (8000 robots) and saves it without pickle; then
-# ``sklearn-qann identify identifier.skops robot0_run*.csv robot0_run*.mcap
-# --same-robot`` prints a row per log and the combined row. Logs that carry
-# ``drive_force`` and ``steering`` (the CSV files here) also get a
-# least-squares estimate from the logged commands beside the network's.
+# ``sklearn-qann identify identifier.npz robot0_run*.csv robot0_run*.mcap
+# --same-robot`` prints a row per log and the combined row, with ``fit``,
+# ``residual_mm`` and ``noise_mm``; ``--plot DIR`` draws each log's fit. Logs
+# that carry ``drive_force`` and ``steering`` (the CSV files here) also get a
+# least-squares estimate from the logged commands.

@@ -10,12 +10,12 @@ identify`` is its command line.
 """
 
 from ._config import ConfigError, RobotConfig, config_to_toml, load_config
-from ._identifier import ExtrapolationWarning, RobotIdentifier, make_identifier
+from ._identifier import RobotIdentifier, make_identifier
 from ._persist import IdentifierFileError, load_identifier, save_identifier
+from ._plot import plot_fit
 
 __all__ = [
     "ConfigError",
-    "ExtrapolationWarning",
     "IdentifierFileError",
     "RobotConfig",
     "RobotIdentifier",
@@ -23,5 +23,6 @@ __all__ = [
     "load_config",
     "load_identifier",
     "make_identifier",
+    "plot_fit",
     "save_identifier",
 ]

@@ -78,7 +78,7 @@ def add_commands(sub):
         "robot logs, train the network and calibrate its intervals; print the "
         "validation RMSE and interval coverage, write the identifier file.",
     )
-    train.add_argument("--out", required=True, help="the .skops file to write")
+    train.add_argument("--out", required=True, help="the .npz file to write")
     train.add_argument("--config", help="robot description (TOML)")
     train.add_argument("--network", choices=["CANN", "QANN"], default="CANN")
     train.add_argument(
@@ -109,7 +109,18 @@ def add_commands(sub):
     identify.add_argument(
         "--same-robot",
         action="store_true",
-        help="the logs are runs of one robot: add a combined row",
+        help="the logs are runs of one robot: add a combined row (one joint fit)",
+    )
+    identify.add_argument(
+        "--no-refine",
+        dest="refine",
+        action="store_false",
+        help="the network's estimate alone: no fit to the logged poses, no check",
+    )
+    identify.add_argument(
+        "--plot",
+        metavar="DIR",
+        help="write one figure per log: the paths and the residual over time",
     )
 
 
@@ -168,7 +179,8 @@ def cmd_train(args):
         n_robots=args.robots,
         random_state=args.seed,
         verbose=True,
-    ).fit()
+    )
+    identifier.set_params(n_jobs=-1).fit()
     save_identifier(identifier, args.out)
     print(_validation_text(identifier))
     print(f"wrote {args.out} ({time.perf_counter() - start:.0f} s)")
@@ -184,13 +196,24 @@ def _validation_text(identifier):
         f"{c.features} features, {c.noise_mm:g} mm noise, {c.sample_rate:g} Hz "
         f"logs; drawn per robot besides the targets: {nuisances}):"
     ]
-    for label, key in (("1 run", ""), ("5 runs combined", "_5_runs")):
+    for label, key in (
+        ("network, 1 run", ""),
+        ("network, 5 runs", "_5_runs"),
+        ("refined, 1 run", "_refined"),
+    ):
+        if "rmse" + key not in v:
+            continue
         for t in identifier.targets_:
             lines.append(
-                f"  {label:<16} {t:<16} RMSE {v['rmse' + key][t]:.3g} "
+                f"  {label:<16} {t:<8} RMSE {v['rmse' + key][t]:.3g} "
                 f"{UNITS.get(t, '')}, 90 % intervals cover "
                 f"{100 * v['coverage' + key][t]:.1f} %"
             )
+    if "flagged_refined" in v:
+        lines.append(
+            f"  the model check flags {100 * v['flagged_refined']:.1f} % of these "
+            f"in-model logs (threshold {identifier.check_threshold_:.3g})"
+        )
     return "\n".join(lines)
 
 
@@ -203,6 +226,8 @@ def cmd_identify(args):
         topic=args.topic,
         confidence=args.confidence,
         same_robot=args.same_robot,
+        refine=args.refine,
+        plot=args.plot,
     )
     for message in warnings_:
         print(f"sklearn-qann identify: warning: {message}", file=sys.stderr)

@@ -16,6 +16,7 @@ from functools import lru_cache
 from pathlib import Path as _FilePath
 
 from ..robot import Arc, FigureEight, LaneChange, Line, Path, PDController, RobotParams
+from ..robot._params import ZERO_ALLOWED
 
 try:  # Python >= 3.11
     import tomllib
@@ -48,7 +49,16 @@ NUISANCE_RANGES = (
     ("viscous_sway", (3.5, 6.5)),
     ("viscous_yaw", (0.035, 0.065)),
 )
-DEFAULT_RANGES = NOMINAL_RANGES + NUISANCE_RANGES
+#: What a real robot adds to the model, drawn per robot by default too: the
+#: drive and steering actuators' first-order lags (0 to 50 ms; servos and
+#: motor controllers take 10-40 ms) and the tyres' friction limit (0.5 to 2;
+#: at 2 a tyre is within 1 % of linear on the default path).
+ACTUATOR_RANGES = (
+    ("drive_lag", (0.0, 0.05)),
+    ("steer_lag", (0.0, 0.05)),
+    ("tyre_friction", (0.5, 2.0)),
+)
+DEFAULT_RANGES = NOMINAL_RANGES + NUISANCE_RANGES + ACTUATOR_RANGES
 FEATURES = ("paper", "rich")
 
 _PATH_OPTIONS = ("speed", "transition", "speed_transition", "start")
@@ -94,9 +104,10 @@ class RobotConfig:
         constants nobody knows exactly, which the identifier must be robust
         to. By default ``mass`` in [5, 20] kg, ``inertia`` in [0.1, 0.25]
         kg m^2, the cornering stiffnesses within 20 % of nominal (front and
-        rear apart) and the viscous coefficients within 30 %
-        (``NUISANCE_RANGES``). ``NOMINAL_RANGES`` alone assume every other
-        constant known exactly.
+        rear apart), the viscous coefficients within 30 %
+        (``NUISANCE_RANGES``), the drive and steering lags in [0, 0.05] s and
+        the tyre friction in [0.5, 2] (``ACTUATOR_RANGES``).
+        ``NOMINAL_RANGES`` alone assume every other constant known exactly.
     targets : tuple of str, default=("mass", "inertia")
         The constants identified, each one of ``ranges``.
     features : {"paper", "rich"}, default="rich"
@@ -107,6 +118,11 @@ class RobotConfig:
         The log's sample rate in Hz (a common odometry rate).
     noise_mm : float, default=1.0
         Standard deviation of each logged position coordinate in mm.
+    heading_noise_mrad : float or None, default=None
+        Standard deviation of the logged heading in mrad; ``None``: two
+        position markers on the axles, ``sqrt(2) * noise_mm / wheelbase``
+        (3.54 mrad by default). Both noises are what the identifier trains
+        at; the refinement reads each log's own noise from the log.
     dt : float, default=0.01
         The simulation's step in s; the features are defined on its grid.
     n_checkpoints : int, default=20
@@ -135,6 +151,7 @@ class RobotConfig:
     features: str = "rich"
     sample_rate: float = 50.0
     noise_mm: float = 1.0
+    heading_noise_mrad: float = None
     dt: float = 0.01
     n_checkpoints: int = 20
     max_tracking_error: float = 1.0
@@ -169,6 +186,12 @@ class RobotConfig:
             object.__setattr__(
                 self, name, _check_number(name, getattr(self, name), low, integral)
             )
+        if self.heading_noise_mrad is not None:
+            object.__setattr__(
+                self,
+                "heading_noise_mrad",
+                _check_number("heading_noise_mrad", self.heading_noise_mrad, None),
+            )
         if 1.0 / self.sample_rate < self.dt * (1 - 1e-9):
             raise ConfigError(
                 f"sample_rate={self.sample_rate} Hz samples faster than the "
@@ -190,6 +213,13 @@ class RobotConfig:
     def make_path(self):
         """The :class:`~sklearn_qann.robot.Path` the robot follows."""
         return _build_path(self.segments, self.path_options)
+
+    @property
+    def heading_noise_std(self):
+        """The logged heading's noise in rad (see ``heading_noise_mrad``)."""
+        if self.heading_noise_mrad is not None:
+            return self.heading_noise_mrad / 1000.0
+        return math.sqrt(2.0) * self.noise_mm / 1000.0 / self.params.wheelbase
 
     @property
     def nuisances(self):
@@ -269,10 +299,12 @@ def _check_ranges(ranges):
             raise ConfigError(
                 f"ranges: {name} must be [low, high], got {value!r}."
             ) from None
-        if not (math.isfinite(low) and math.isfinite(high) and 0 < low < high):
+        # A lag or a viscous coefficient may be 0 (none); every other field > 0.
+        bound = "0 <= low < high" if name in ZERO_ALLOWED else "0 < low < high"
+        positive = 0 <= low if name in ZERO_ALLOWED else 0 < low
+        if not (math.isfinite(low) and math.isfinite(high) and positive and low < high):
             raise ConfigError(
-                f"ranges: {name} must satisfy 0 < low < high (finite), got "
-                f"{list(value)!r}."
+                f"ranges: {name} must satisfy {bound} (finite), got {list(value)!r}."
             )
         out.append((name, (low, high)))
     return tuple(out)
@@ -355,7 +387,7 @@ def config_from_dict(doc):
     identify = _table(doc, "identify", "the file")
     _known_keys(identify, ("targets", "features"), "[identify]")
     log = _table(doc, "log", "the file")
-    _known_keys(log, ("sample_rate", "noise_mm"), "[log]")
+    _known_keys(log, ("sample_rate", "noise_mm", "heading_noise_mrad"), "[log]")
     sim = _table(doc, "simulation", "the file")
     _known_keys(sim, ("dt", "n_checkpoints", "max_tracking_error"), "[simulation]")
     return RobotConfig(
@@ -465,6 +497,17 @@ def _line(key, value, comment=None):
     return f"{text:<34} # {comment}" if comment else text
 
 
+def _heading_line(config):
+    comment = "mrad, sd of the logged heading"
+    if config.heading_noise_mrad is not None:
+        return _line("heading_noise_mrad", config.heading_noise_mrad, comment)
+    # Unset: it follows noise_mm (two markers on the axles).
+    value = round(1000 * config.heading_noise_std, 3)
+    return "# " + _line(
+        "heading_noise_mrad", value, comment + "; unset: sqrt(2) noise_mm / wheelbase"
+    )
+
+
 def config_to_toml(config):
     """A robot description as commented TOML (what ``sklearn-qann config`` writes).
 
@@ -531,8 +574,9 @@ def config_to_toml(config):
         "[ranges]",
         "# Each simulated robot draws these constants uniformly in [low, high]:",
         "# mass and inertia, and what nobody knows exactly (by default the tyres",
-        "# within 20 % of nominal, the damping within 30 %). Remove a line to take",
-        "# the value of [robot] as known exactly.",
+        "# within 20 % of nominal, the damping within 30 %, the actuator lags and",
+        "# the tyre friction). Remove a line to take the value of [robot] as known",
+        "# exactly; the refinement fits every constant named here within its range.",
     ]
     for name, (low, high) in config.ranges:
         out.append(_line(name, [low, high]))
@@ -551,6 +595,7 @@ def config_to_toml(config):
             "sample_rate", config.sample_rate, "Hz, how often the robot logs its pose"
         ),
         _line("noise_mm", config.noise_mm, "mm, sd of each logged position coordinate"),
+        _heading_line(config),
         "",
         "[simulation]",
         _line("dt", config.dt, "s, integration step; the features live on its grid"),

@@ -3,9 +3,9 @@
 import numpy as np
 from sklearn.utils import check_random_state
 
-from ..robot import log_profiles, simulate
+from ..robot import log_from_simulation, log_profiles, simulate
 
-__all__ = ["draw_robots", "simulate_log_features"]
+__all__ = ["draw_robots", "simulate_log_features", "simulate_logs"]
 
 
 def draw_robots(config, n, random_state=None):
@@ -101,6 +101,7 @@ def simulate_log_features(
                 result,
                 sample_rate=config.sample_rate,
                 noise_std=noise_mm / 1000.0,
+                heading_noise_std=_heading_noise(config),
                 features=config.features,
                 random_state=rng,
             )
@@ -110,3 +111,61 @@ def simulate_log_features(
         if progress is not None:
             progress(rows.stop - rows.start)
     return out
+
+
+def _heading_noise(config):
+    # None: each robot's own two-marker noise, as simulate draws it.
+    if config.heading_noise_mrad is None:
+        return None
+    return config.heading_noise_std
+
+
+def simulate_logs(config, robots, *, random_state=None):
+    """The logs simulated robots would write, as :func:`read_log` returns them.
+
+    Each robot runs the config's path once; its measured pose carries the
+    config's position and heading noise and is sampled at the config's
+    rate (:func:`~sklearn_qann.robot.log_from_simulation`).
+
+    Parameters
+    ----------
+    config : RobotConfig
+    robots : dict of str to ndarray of shape (n,)
+        From :func:`draw_robots`.
+    random_state : int or None, default=None
+        Seeds the noise.
+
+    Returns
+    -------
+    logs : list of DataFrame
+        One per robot: ``t, x, y, heading, drive_force, steering``.
+
+    Examples
+    --------
+    >>> from sklearn_qann.identify import RobotConfig
+    >>> from sklearn_qann.identify._data import draw_robots, simulate_logs
+    >>> config = RobotConfig()
+    >>> logs = simulate_logs(config, draw_robots(config, 2, 0), random_state=1)
+    >>> len(logs), float(logs[0]["t"].iloc[1])
+    (2, 0.02)
+    """
+    robots = {name: np.asarray(values, dtype=float) for name, values in robots.items()}
+    others = {k: v for k, v in robots.items() if k not in ("mass", "inertia")}
+    result = simulate(
+        robots["mass"],
+        robots["inertia"],
+        constants=others or None,
+        path=config.make_path(),
+        params=config.params,
+        controller=config.controller,
+        dt=config.dt,
+        n_checkpoints=config.n_checkpoints,
+        noise_std=config.noise_mm / 1000.0,
+        heading_noise_std=_heading_noise(config),
+        random_state=random_state,
+        max_tracking_error=config.max_tracking_error,
+    )
+    return [
+        log_from_simulation(result, i, sample_rate=config.sample_rate)
+        for i in range(len(robots["mass"]))
+    ]

@@ -1,4 +1,14 @@
-"""The identifier: a network trained on simulated logs, with conformal intervals."""
+"""The identifier: a network, a refinement to the log, a model check.
+
+Three stages identify a logged run.  The network maps the log's features
+to a first estimate of the targets; the refinement fits the simulated closed
+loop to the logged poses from there (:mod:`~sklearn_qann.identify._refine`),
+every constant of the config's ranges within its range; the model check
+compares the fit's residuals with the log's own noise
+(:mod:`~sklearn_qann.identify._noise`).  Both the refined intervals and the
+check's threshold are calibrated at ``fit`` on simulated robots refined the
+same way.
+"""
 
 import warnings
 from numbers import Integral, Real
@@ -18,25 +28,21 @@ from ..networks import CANNRegressor, QANNRegressor
 from ..robot import tracking_error_profile
 from ._config import RobotConfig, config_to_toml
 from ._conformal import combined_scores, conformal_quantile
-from ._data import draw_robots, simulate_log_features
+from ._data import draw_robots, simulate_log_features, simulate_logs
+from ._noise import estimate_noise
+from ._refine import closed_loop_run, fit_logs, fit_summaries
 
-__all__ = ["ExtrapolationWarning", "RobotIdentifier", "make_identifier"]
+__all__ = ["RobotIdentifier", "make_identifier"]
 
 NETWORKS = {"CANN": CANNRegressor, "QANN": QANNRegressor}
 
-#: Margin, as a fraction of each feature's training range, before a log's
-#: features count as an extrapolation: one run in 5000 of robots inside the
-#: ranges reaches 8 % beyond (the first window, where 1 mm of noise is
-#: as large as the tracking error).
-_RANGE_MARGIN = 0.1
+#: The share of in-model logs the model check may flag: its threshold is
+#: the split-conformal 99 % quantile of the calibration robots' statistic.
+CHECK_LEVEL = 0.99
 
 
 #: Hidden layers and L-BFGS iterations by default, per kind of features.
 _NETWORK_SIZES = {"paper": ((64,), 5000), "rich": ((20,), 3000)}
-
-
-class ExtrapolationWarning(UserWarning):
-    """A log's features fall outside what the identifier was trained on."""
 
 
 def _check_confidence(confidence):
@@ -57,9 +63,12 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
     given position noise (so that training features are as noisy as the
     real logs will be), trains the network on ``n_robots`` of them,
     calibrates split-conformal intervals on ``n_calibration`` others, each
-    logged ``max_runs`` times, and measures the result on ``n_validation``
-    more. ``predict`` maps features (:meth:`profile` of a log) to the
-    targets; ``predict_interval`` and ``predict_combined`` add intervals.
+    logged ``max_runs`` times, refines ``n_refined`` more to calibrate the
+    refined intervals and the model check, and measures the result on
+    ``n_validation`` more. :meth:`identify` takes logs through the three
+    stages (network, refinement, model check); ``predict`` maps features
+    (:meth:`profile` of a log) to the network's estimate, and
+    ``predict_interval`` and ``predict_combined`` add its intervals.
 
     Parameters
     ----------
@@ -76,8 +85,13 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         Training robots.
     n_calibration : int, default=1000
         Calibration robots for the intervals.
-    n_validation : int, default=500
-        Validation robots: the RMSE and coverage in ``validation_``.
+    n_validation : int, default=200
+        Validation robots: the RMSE and coverage in ``validation_``, of the
+        network and of the refinement.
+    n_refined : int, default=200
+        Calibration robots logged once and refined: the refined intervals
+        (split-conformal on the standardised errors) and the model check's
+        threshold (:data:`CHECK_LEVEL`).
     max_runs : int, default=10
         Runs of each calibration robot: intervals are calibrated for 1 to
         ``max_runs`` combined runs (more runs use ``max_runs``' interval,
@@ -94,6 +108,8 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         validation RMSE has stopped improving).
     random_state : int, RandomState instance or None, default=None
         Seeds the robots, the noise and the network.
+    n_jobs : int or None, default=None
+        joblib workers for the refinements at ``fit``.
     verbose : bool, default=False
         Show a progress bar (tqdm) while simulating and training.
 
@@ -110,12 +126,19 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
     calibration_scores_ : ndarray of shape (max_runs, n_calibration, n_targets)
         Absolute errors of the mean of the first k runs of each calibration
         robot (``calibration_scores_[k - 1]``).
-    feature_range_ : ndarray of shape (2, n_features)
-        Smallest and largest training feature.
+    refine_scores_ : ndarray of shape (n_refined, n_targets)
+        The refined estimates' errors over their standard deviations on
+        the calibration robots.
+    check_scores_ : ndarray of shape (n_refined,)
+        Their residuals' chi-square per degree of freedom.
+    check_threshold_ : float
+        The model check flags a log whose statistic exceeds it.
     validation_ : dict
         ``rmse`` and ``coverage`` (of the 90 % intervals) per target on the
         validation robots, single runs and five runs combined
-        (``rmse_5_runs``, ``coverage_5_runs``), and their number.
+        (``rmse_5_runs``, ``coverage_5_runs``), of the refinement
+        (``rmse_refined``, ``coverage_refined``) and the share of them the
+        model check flags (``flagged_refined``), and their number.
     n_features_in_ : int
 
     Examples
@@ -123,13 +146,21 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
     >>> from sklearn_qann.identify import RobotIdentifier
     >>> from sklearn_qann.robot import log_from_simulation, simulate
     >>> identifier = RobotIdentifier(n_robots=300, n_calibration=100,
-    ...                              n_validation=50, max_runs=3, max_iter=300,
-    ...                              random_state=0).fit()
+    ...                              n_validation=20, n_refined=40, max_runs=3,
+    ...                              max_iter=300, random_state=0).fit()
     >>> run = simulate([10.0], [0.2], noise_std=0.001, random_state=0)
     >>> log = log_from_simulation(run, 0, sample_rate=50.0)  # 1 mm, 50 Hz
     >>> X = identifier.profile(log)[None]
     >>> identifier.predict(X).shape, identifier.predict_interval(X).shape
     ((1, 2), (1, 2, 2))
+
+    The three stages, the network, the refinement and the model check:
+
+    >>> result = identifier.identify(log)[0]
+    >>> result.fit, bool(abs(result.estimate[0] - 10.0) < 0.1)
+    ('ok', True)
+    >>> bool(result.interval[0, 0] < 10.0 < result.interval[0, 1])
+    True
     """
 
     _parameter_constraints = {
@@ -140,10 +171,12 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         "n_robots": [Interval(Integral, 10, None, closed="left")],
         "n_calibration": [Interval(Integral, 10, None, closed="left")],
         "n_validation": [Interval(Integral, 0, None, closed="left")],
+        "n_refined": [Interval(Integral, 10, None, closed="left")],
         "max_runs": [Interval(Integral, 1, None, closed="left")],
         "hidden_layer_sizes": ["array-like", None],
         "max_iter": [Interval(Integral, 1, None, closed="left"), None],
         "random_state": ["random_state"],
+        "n_jobs": [Integral, None],
         "verbose": ["boolean"],
     }
 
@@ -156,11 +189,13 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         features=None,
         n_robots=8000,
         n_calibration=1000,
-        n_validation=500,
+        n_validation=200,
+        n_refined=200,
         max_runs=10,
         hidden_layer_sizes=None,
         max_iter=None,
         random_state=None,
+        n_jobs=None,
         verbose=False,
     ):
         self.config = config
@@ -170,10 +205,12 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         self.n_robots = n_robots
         self.n_calibration = n_calibration
         self.n_validation = n_validation
+        self.n_refined = n_refined
         self.max_runs = max_runs
         self.hidden_layer_sizes = hidden_layer_sizes
         self.max_iter = max_iter
         self.random_state = random_state
+        self.n_jobs = n_jobs
         self.verbose = verbose
 
     def _make_network(self, features, seed):
@@ -218,7 +255,7 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         if self.features is not None:
             config = config.replace(features=self.features)
         rng = check_random_state(self.random_state)
-        seeds = rng.randint(np.iinfo(np.int32).max, size=5)
+        seeds = rng.randint(np.iinfo(np.int32).max, size=7)
         sizes = {
             "train": (self.n_robots, 1),
             "calibration": (self.n_calibration, self.max_runs),
@@ -254,11 +291,56 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         self.targets_ = config.targets
         self.network_ = network
         self.n_features_in_ = F.shape[2]
-        self.feature_range_ = np.stack([F[0].min(axis=0), F[0].max(axis=0)])
         F, Y = data["calibration"]
         self.calibration_scores_ = combined_scores(self._predict_runs(F), Y)
         self.validation_ = self._validate(*data["validation"])
+        self._calibrate_refinement(config, int(seeds[5]), int(seeds[6]))
         return self
+
+    def _refined_robots(self, config, n, seed, part):
+        """``n`` robots logged once and refined: truth, estimate, sd, chi2."""
+        robots = draw_robots(config, n, seed)
+        logs = simulate_logs(config, robots, random_state=seed + 1)
+        start = self.predict(np.array([self.profile(log) for log in logs]))
+        truth = np.column_stack([robots[t] for t in config.targets])
+        bar = _progress(n, self.verbose, unit="log")
+        bar.set_description(f"refining {part} robots")
+        try:
+            fits = fit_summaries(
+                config, logs, start, n_jobs=self.n_jobs, progress=bar.update
+            )
+        finally:
+            bar.close()
+        return (truth, *fits)
+
+    def _calibrate_refinement(self, config, seed, validation_seed):
+        truth, estimate, sd, chi2 = self._refined_robots(
+            config, self.n_refined, seed, "calibration"
+        )
+        # Scaled by the fit's own Birge ratio, as a log is at identify time.
+        sd = sd * np.sqrt(np.maximum(chi2, 1.0))[:, None]
+        self.refine_scores_ = np.abs(estimate - truth) / sd
+        self.check_scores_ = chi2
+        self.check_threshold_ = float(conformal_quantile(chi2[:, None], CHECK_LEVEL)[0])
+        if not self.n_validation:
+            return
+        truth, estimate, sd, chi2 = self._refined_robots(
+            config, self.n_validation, validation_seed, "validation"
+        )
+        half = self._refined_half_width(sd, chi2, 0.9)
+        error = estimate - truth
+        v = self.validation_
+        v["rmse_refined"] = dict(
+            zip(self.targets_, map(float, np.sqrt(np.mean(error**2, axis=0))))
+        )
+        v["coverage_refined"] = dict(
+            zip(self.targets_, map(float, np.mean(np.abs(error) <= half, axis=0)))
+        )
+        v["flagged_refined"] = float(np.mean(chi2 > self.check_threshold_))
+
+    def _refined_half_width(self, sd, chi2, confidence):
+        q = conformal_quantile(self.refine_scores_, confidence)
+        return q * sd * np.sqrt(np.maximum(chi2, 1.0))[:, None]
 
     def _predict_runs(self, F):
         flat = F.reshape(-1, F.shape[-1])
@@ -287,35 +369,121 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         return conformal_quantile(scores, confidence)
 
     def _check_X(self, X):
-        X = validate_data(self, X, reset=False)
-        outside = self.extrapolates(X)
-        if outside.any():
-            warnings.warn(
-                f"{int(outside.sum())} of {len(X)} row(s) have features outside "
-                "the range the identifier was trained on: the estimate is an "
-                "extrapolation (a robot outside the config's ranges, another "
-                "path or controller, or other noise than trained for).",
-                ExtrapolationWarning,
-                stacklevel=4,
-            )
-        return X
+        return validate_data(self, X, reset=False)
 
-    def extrapolates(self, X):
-        """Which rows have a feature outside the training features' range.
+    def identify(self, logs, *, refine=True, same_robot=False, confidence=0.9):
+        """Identify logged runs: the network, the refinement, the model check.
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features)
+        logs : DataFrame or list of DataFrame
+            Logged runs (:func:`~sklearn_qann.robot.read_log`), each starting
+            at the reference's start.
+        refine : bool, default=True
+            ``False``: the network's estimate and its split-conformal
+            interval alone (no fit, no check; the interval is widened by the
+            ratio of the log's noise to the trained noise where the log is
+            noisier, an approximation).
+        same_robot : bool, default=False
+            The logs are runs of one robot: a combined result is appended,
+            with ``refine`` one fit of all the logs with shared constants.
+        confidence : float, default=0.9
 
         Returns
         -------
-        outside : ndarray of bool of shape (n_samples,)
+        results : list of Bunch
+            One per log, then the combined one: ``estimate`` and
+            ``interval`` (n_targets,) and (n_targets, 2); ``fit``
+            (``"ok"``, ``"misfit"``, or ``"unchecked"`` without refinement);
+            ``chi2_dof`` (the check's statistic) and ``residual_mm`` (RMS
+            position residual per coordinate), ``None`` without refinement;
+            ``noise_mm`` and ``heading_noise_mrad`` (the log's own noise);
+            ``constants`` (every fitted constant) and ``fits`` (the
+            refinement's records, for :func:`plot_fit`).
+
+        Examples
+        --------
+        See :class:`RobotIdentifier`.
         """
         check_is_fitted(self)
-        X = np.asarray(X, dtype=float)
-        low, high = self.feature_range_
-        margin = _RANGE_MARGIN * (high - low)
-        return ((X < low - margin) | (X > high + margin)).any(axis=1)
+        confidence = _check_confidence(confidence)
+        if hasattr(logs, "columns"):
+            logs = [logs]
+        logs = list(logs)
+        noises = np.array([estimate_noise(log) for log in logs])
+        start = self.predict(np.array([self.profile(log) for log in logs]))
+        if not refine:
+            return self._network_results(logs, start, noises, same_robot, confidence)
+        run = closed_loop_run(self.config_)
+        results = [
+            self._refined_result(run, [log], p, noises[[i]], confidence)
+            for i, (log, p) in enumerate(zip(logs, start))
+        ]
+        if same_robot:
+            results.append(
+                self._refined_result(run, logs, start.mean(axis=0), noises, confidence)
+            )
+        return results
+
+    def _refined_result(self, run, logs, start, noises, confidence):
+        config = self.config_
+        fit = fit_logs(config, logs, start, joint=True, run=run)[0]
+        if fit.chi2_dof > self.check_threshold_:
+            # A misfit may be a local minimum: start again from the ranges' middle.
+            middle = [0.5 * sum(dict(config.ranges)[t]) for t in config.targets]
+            other = fit_logs(config, logs, middle, joint=True, run=run)[0]
+            fit = min(fit, other, key=lambda f: f.chi2_dof)
+        names = [name for name, _ in config.ranges]
+        index = [names.index(t) for t in config.targets]
+        estimate = np.array([fit.constants[t] for t in config.targets])
+        sd = np.sqrt(np.diag(fit.covariance)[index])
+        half = self._refined_half_width(sd[None], np.array([fit.chi2_dof]), confidence)[
+            0
+        ]
+        return Bunch(
+            estimate=estimate,
+            interval=np.column_stack([estimate - half, estimate + half]),
+            fit="misfit" if fit.chi2_dof > self.check_threshold_ else "ok",
+            chi2_dof=fit.chi2_dof,
+            residual_mm=1000 * float(np.sqrt(np.mean(np.square(fit.residual)))),
+            noise_mm=1000 * float(np.sqrt(np.mean(noises[:, 0] ** 2))),
+            heading_noise_mrad=1000 * float(np.sqrt(np.mean(noises[:, 1] ** 2))),
+            constants=fit.constants,
+            fits=fit,
+        )
+
+    def _network_results(self, logs, start, noises, same_robot, confidence):
+        trained = self.config_.noise_mm / 1000.0
+        widen = (
+            np.maximum(1.0, noises[:, 0] / trained)
+            if trained > 0
+            else np.ones(len(logs))
+        )
+        q = self._quantile(1, confidence)
+        rows = [(p, q * w, noise) for p, w, noise in zip(start, widen, noises)]
+        if same_robot:
+            k = len(logs)
+            rows.append(
+                (
+                    start.mean(axis=0),
+                    self._quantile(k, confidence) * widen.max(),
+                    np.sqrt(np.mean(noises**2, axis=0)),
+                )
+            )
+        return [
+            Bunch(
+                estimate=p,
+                interval=np.column_stack([p - half, p + half]),
+                fit="unchecked",
+                chi2_dof=None,
+                residual_mm=None,
+                noise_mm=1000 * float(noise[0]),
+                heading_noise_mrad=1000 * float(noise[1]),
+                constants=dict(zip(self.targets_, map(float, p))),
+                fits=None,
+            )
+            for p, half, noise in rows
+        ]
 
     def profile(self, log):
         """The features of a logged run, by the config's path, step and windows.
@@ -419,10 +587,10 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         return tags
 
 
-def _progress(total, verbose):
+def _progress(total, verbose, unit="robot"):
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, unit="robot", disable=not verbose, leave=False)
+    return tqdm(total=total, unit=unit, disable=not verbose, leave=False)
 
 
 def make_identifier(

@@ -3,13 +3,11 @@
 import io
 import json
 import os
-import warnings
 
 import numpy as np
 import pandas as pd
 
 from ..robot import LogError, least_squares_from_log, read_log
-from ._identifier import ExtrapolationWarning
 from ._persist import load_identifier
 
 __all__ = ["identify_logs", "render"]
@@ -44,7 +42,14 @@ def _ls_window(noise_mm, sample_rate):
 
 
 def identify_logs(
-    identifier_file, logs, *, topic=None, confidence=0.9, same_robot=False
+    identifier_file,
+    logs,
+    *,
+    topic=None,
+    confidence=0.9,
+    same_robot=False,
+    refine=True,
+    plot=None,
 ):
     """Rows of estimates for logged runs (what ``sklearn-qann identify`` prints).
 
@@ -62,62 +67,88 @@ def identify_logs(
     confidence : float, default=0.9
     same_robot : bool, default=False
         The logs are runs of one robot: add a combined row (``file``
-        ``"combined"``).
+        ``"combined"``), from one fit of all the logs.
+    refine : bool, default=True
+        ``False``: the network's estimate alone (``fit`` is
+        ``"unchecked"``).
+    plot : str, path-like or None, default=None
+        A folder: one figure per log of the logged and the fitted paths and
+        the residual against the log's noise (:func:`plot_fit`).
 
     Returns
     -------
     rows : list of dict
-        ``file`` and, per target, the estimate and its interval
-        (``mass, mass_low, mass_high, ...``); ``ls_mass, ls_inertia`` from
-        least squares on the logged commands when a log has
-        ``drive_force`` and ``steering``.
+        ``file``, per target the estimate and its interval (``mass,
+        mass_low, mass_high, ...``), ``fit`` (``"ok"``, ``"misfit"`` or
+        ``"unchecked"``), ``residual_mm`` (RMS position residual of the fit,
+        ``None`` unchecked) and ``noise_mm`` (the log's own position noise);
+        ``ls_mass, ls_inertia`` from least squares on the logged commands
+        when a log has ``drive_force`` and ``steering``.
     warnings : list of str
-        One line per log whose features the identifier extrapolates.
+        One line per log the model check flags, with what to try.
     """
     identifier = load_identifier(identifier_file)
     config = identifier.config_
-    X, frames = [], []
-    for path in logs:
-        log = read_log(path, topic=topic)
-        X.append(identifier.profile(log))
-        frames.append(log)
-    X = np.asarray(X)
-    messages = [
-        f"{os.path.basename(os.fspath(path))}: its features fall outside the range "
-        "the identifier was trained on; the estimate is an extrapolation."
-        for path, out in zip(logs, identifier.extrapolates(X))
-        if out
-    ]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExtrapolationWarning)
-        pred = identifier.predict(X)
-        intervals = identifier.predict_interval(X, confidence)
-        combined = identifier.predict_combined(X, confidence) if same_robot else None
-    rows = []
-    for path, log, p, iv in zip(logs, frames, pred, intervals):
-        row = {"file": os.fspath(path)}
-        row.update(_target_columns(identifier.targets_, p, iv))
-        if {"drive_force", "steering"} <= set(log.columns):
+    frames = [read_log(path, topic=topic) for path in logs]
+    names = [os.fspath(path) for path in logs]
+    try:
+        results = identifier.identify(
+            frames, refine=refine, same_robot=same_robot, confidence=confidence
+        )
+    except ValueError as exc:
+        raise LogError(f"{names[0] if len(names) == 1 else 'logs'}: {exc}") from None
+    if same_robot:
+        names.append("combined")
+    rows, messages = [], []
+    for name, result in zip(names, results):
+        row = {"file": name}
+        row.update(
+            _target_columns(identifier.targets_, result.estimate, result.interval)
+        )
+        row["fit"] = result.fit
+        row["residual_mm"] = (
+            None if result.residual_mm is None else round(result.residual_mm, 4)
+        )
+        row["noise_mm"] = round(result.noise_mm, 4)
+        rows.append(row)
+        if result.fit == "misfit":
+            messages.append(_misfit_message(name, result, identifier.check_threshold_))
+    for row, frame in zip(rows, frames):
+        if {"drive_force", "steering"} <= set(frame.columns):
             window, order = _ls_window(config.noise_mm, config.sample_rate)
             try:
                 ls = least_squares_from_log(
-                    log, params=config.params, window_length=window, polyorder=order
+                    frame, params=config.params, window_length=window, polyorder=order
                 )
             except ValueError as exc:
-                raise LogError(f"{os.fspath(path)}: least squares: {exc}") from None
+                raise LogError(f"{row['file']}: least squares: {exc}") from None
             row["ls_mass"], row["ls_inertia"] = float(ls.mass), float(ls.inertia)
-        rows.append(row)
-    if combined is not None:
-        row = {"file": "combined"}
-        row.update(
-            _target_columns(identifier.targets_, combined.estimate, combined.interval)
-        )
-        ls = [r for r in rows if "ls_mass" in r]
-        if len(ls) == len(rows):
-            row["ls_mass"] = float(np.mean([r["ls_mass"] for r in ls]))
-            row["ls_inertia"] = float(np.mean([r["ls_inertia"] for r in ls]))
-        rows.append(row)
+    if same_robot:
+        ls = [r for r in rows[:-1] if "ls_mass" in r]
+        if len(ls) == len(rows) - 1:
+            rows[-1]["ls_mass"] = float(np.mean([r["ls_mass"] for r in ls]))
+            rows[-1]["ls_inertia"] = float(np.mean([r["ls_inertia"] for r in ls]))
+    if plot is not None and refine:
+        from ._plot import plot_fit
+
+        os.makedirs(plot, exist_ok=True)
+        for name, frame, result in zip(names, frames, results):
+            stem = os.path.splitext(os.path.basename(name.rstrip("/")))[0]
+            plot_fit(frame, result, os.path.join(plot, f"{stem}.png"), title=stem)
     return rows, messages
+
+
+def _misfit_message(name, result, threshold):
+    return (
+        f"{os.path.basename(name)}: misfit: the fitted run leaves "
+        f"{result.residual_mm:.2g} mm RMS against the log's {result.noise_mm:.2g} mm "
+        f"of noise (chi-square per degree of freedom {result.chi2_dof:.3g} > "
+        f"{threshold:.3g}): the model does not describe this robot, so its "
+        "estimate and interval are not to be trusted. Try: wider [ranges] for "
+        "drive_lag, steer_lag or tyre_friction; a log in the reference's frame "
+        "(it must start on the reference's start pose); the [controller] gains "
+        "the robot really ran; --plot to see where they part."
+    )
 
 
 def _target_columns(targets, estimate, interval):

@@ -11,6 +11,7 @@ from ._features import feature_names
 from ._identification import identify_least_squares, least_squares_from_log
 from ._logs import LogError, read_log, write_log
 from ._params import RobotParams
+from ._poses import ClosedLoopRun
 from ._profile import log_from_simulation, log_profiles, tracking_error_profile
 from ._simulator import CarLikeRobotSimulator, SimulationResult, simulate
 from ._trajectories import Arc, FigureEight, LaneChange, Line, Path, default_path
@@ -18,6 +19,7 @@ from ._trajectories import Arc, FigureEight, LaneChange, Line, Path, default_pat
 __all__ = [
     "Arc",
     "CarLikeRobotSimulator",
+    "ClosedLoopRun",
     "FigureEight",
     "LaneChange",
     "Line",

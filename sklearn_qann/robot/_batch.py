@@ -18,7 +18,6 @@ from ._params import FIELD_NAMES, INF_ALLOWED, ZERO_ALLOWED, RobotTable, field_b
 PARAM_NAMES = ("mass", "inertia")
 #: Fields that may be given per robot besides mass and inertia.
 CONSTANT_NAMES = tuple(name for name in FIELD_NAMES if name not in PARAM_NAMES)
-_LAG_NAMES = ("drive_lag", "steer_lag")
 
 
 def _rows(idx):
@@ -161,25 +160,6 @@ def check_columns(names, what="X"):
         )
     # The canonical order: mass, inertia, then the fields' order.
     return [c for c in FIELD_NAMES if c in names]
-
-
-def check_lags(table, dt, offset=0):
-    """A lag is 0 or at least one step: RK4 does not resolve a faster one."""
-    for name in _LAG_NAMES:
-        lag = getattr(table, name)
-        bad = np.flatnonzero((lag > 0) & (lag < dt))
-        if not bad.size:
-            continue
-        if name not in table.per_robot:
-            raise ValueError(
-                f"RobotParams.{name}={float(lag[0])!r} s must be 0 (no lag) or >= dt={dt} s "
-                "(RK4 does not resolve a shorter time constant); use a smaller dt."
-            )
-        raise ValueError(
-            f"{name} must be 0 (no lag) or >= dt={dt} s (RK4 does not resolve a "
-            f"shorter time constant); got {lag[bad[:10]].tolist()} in row(s) "
-            f"{_rows(bad + offset)}. Use a smaller dt."
-        )
 
 
 def _reference_tables(path, dt, n_checkpoints):

@@ -2,9 +2,10 @@ r"""The closed loop compiled: :class:`PDController`, the plant and RK4, robot by
 
 The NumPy batch (:func:`~sklearn_qann.robot._integrate.rk4_batch` around
 :func:`~sklearn_qann.robot._dynamics.plant_rhs` and
-:meth:`PDController.__call__`) spends its time in about 60 small array
-operations per stage: at 1000 robots each one is a few microseconds of
-dispatch for a few hundred nanoseconds of arithmetic.  Here one compiled
+:meth:`PDController.__call__`, or with actuator lags
+:func:`~sklearn_qann.robot._actuators.rk4_lagged`) spends its time in about
+60 small array operations per stage: at 1000 robots each one is a few
+microseconds of dispatch for a few hundred nanoseconds of arithmetic.  Here one compiled
 loop runs each robot through the whole path with its state in registers,
 and accumulates the squared position error per window as it goes.
 
@@ -18,10 +19,18 @@ premise and the features); elsewhere they agree to rounding.
 
 Every constant is per robot (a row of :func:`loop_constants`, from the
 simulator's :class:`~sklearn_qann.robot._params.RobotTable`), and so is the
-initial state.  The state always has the 8 rows of the lagged model; a robot
-without lag passes its command through, as the NumPy batch does, and a robot
-without friction limit (``tyre_friction = inf``) keeps its linear tyre
-forces: both are a branch per stage, taken the same way all along.
+initial state.  The state always has the 8 rows of the lagged model.  RK4
+integrates the 6 plant states; the actuators' outputs are stepped exactly
+for a command linear over each (half) step
+(:mod:`~sklearn_qann.robot._actuators`, whose :func:`rk4_lagged` is the
+NumPy batch's loop for lagged robots), with hold coefficients computed once
+per robot in NumPy and read from the constants, so that the routes share
+every ``exp``.  The stage-1 command and trigonometry of a step are those of
+the end of the step before, carried over.  A robot without lag passes its
+command through (then its arithmetic is RK4's on the 6-state model, as the
+NumPy batch's :func:`rk4_batch`), and a robot without friction limit
+(``tyre_friction = inf``) keeps its linear tyre forces: both are a branch
+per stage, taken the same way all along.
 """
 
 import math
@@ -29,6 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ._actuators import lag_coefficients
 from ._dynamics import axle_force_limits
 
 __all__ = ["closed_loop", "loop_constants"]
@@ -55,16 +65,33 @@ __all__ = ["closed_loop", "loop_constants"]
     _TAUD,
     _LIMF,
     _LIMR,
-) = range(20)
-N_CONSTANTS = 20
+    # The actuators' hold coefficients (E, A, G) over dt / 2 and dt.
+    _EHF,
+    _AHF,
+    _GHF,
+    _EHD,
+    _AHD,
+    _GHD,
+    _E1F,
+    _A1F,
+    _G1F,
+    _E1D,
+    _A1D,
+    _G1D,
+    # The controller's drag feed-forward: the shared, nominal surge coefficient.
+    _CUFF,
+) = range(33)
+N_CONSTANTS = 33
 
 
-def loop_constants(table, controller):
+def loop_constants(table, controller, dt):
     """The float64 matrix, one row per robot, the compiled loop reads.
 
     The derived values (``speed_eps ** 2``, ``wheelbase``, the axles'
-    friction limits) are the table's and :func:`axle_force_limits`'s, the
-    very values the NumPy path uses, so that they round the same.
+    friction limits, the actuators' hold coefficients) are the table's,
+    :func:`axle_force_limits`'s and :func:`lag_coefficients`'s, the very
+    values the NumPy path uses, so that they round the same (no ``exp`` is
+    evaluated in the loop).
 
     Parameters
     ----------
@@ -72,12 +99,16 @@ def loop_constants(table, controller):
         The robots' constants.
     controller : PDController
         The shared gains.
+    dt : float
+        The RK4 step (the hold coefficients are those of ``dt / 2`` and
+        ``dt``).
 
     Returns
     -------
-    k : ndarray of shape (n_robots, 20)
+    k : ndarray of shape (n_robots, 33)
     """
     limit_f, limit_r = axle_force_limits(table.mass, table)
+    (eh, ah, gh), (e1, a1, g1) = lag_coefficients(table, dt)
     k = np.empty((table.n, N_CONSTANTS))
     columns = {
         _LF: table.lf,
@@ -85,6 +116,7 @@ def loop_constants(table, controller):
         _CF: table.cornering_front,
         _CR: table.cornering_rear,
         _CU: table.viscous_surge,
+        _CUFF: table.feedforward_surge,
         _CV: table.viscous_sway,
         _CRZ: table.viscous_yaw,
         _FMAX: table.max_drive_force,
@@ -100,6 +132,18 @@ def loop_constants(table, controller):
         _TAUD: table.steer_lag,
         _LIMF: limit_f,
         _LIMR: limit_r,
+        _EHF: eh[0],
+        _AHF: ah[0],
+        _GHF: gh[0],
+        _EHD: eh[1],
+        _AHD: ah[1],
+        _GHD: gh[1],
+        _E1F: e1[0],
+        _A1F: a1[0],
+        _G1F: g1[0],
+        _E1D: e1[1],
+        _A1D: a1[1],
+        _G1D: g1[1],
     }
     for j, values in columns.items():
         k[:, j] = values
@@ -118,30 +162,24 @@ def _saturate(x, limit):
 
 
 @njit(inline="always", **_OPTIONS)
-def _rhs(ref, j, x, y, psi, u, v, r, fa, da, m, iz, k):
-    """One stage: PDController.__call__ then plant_rhs, in their order."""
+def _command(ref, j, x, y, u, v, r, c, s, k):
+    """PDController.__call__ at the state with ``c, s = cos psi, sin psi``."""
     xd, yd, cd, sd = ref[0, j], ref[1, j], ref[2, j], ref[3, j]
     vd, kd, rd = ref[4, j], ref[5, j], ref[6, j]
-    c, s = math.cos(psi), math.sin(psi)
-    # PDController.__call__
     ex, ey = xd - x, yd - y
     vx, vy = u * c - v * s, u * s + v * c
     e_s = cd * ex + sd * ey
     e_n = cd * ey - sd * ex
     de_s = vd - (cd * vx + sd * vy)
     e_psi = sd * c - cd * s
-    force = k[_KP] * e_s + k[_KD] * de_s + k[_CU] * vd
+    force = k[_KP] * e_s + k[_KD] * de_s + k[_CUFF] * vd
     delta = k[_WHEELBASE] * kd + k[_KN] * e_n + k[_KPSI] * e_psi + k[_KR] * (rd - r)
-    force = _saturate(force, k[_FMAX])
-    delta = _saturate(delta, k[_DMAX])
-    # actuator_output and the actuators' rows of plant_rhs
-    dfa = dda = 0.0
-    if k[_TAUF] > 0.0:
-        dfa = (force - fa) / k[_TAUF]
-        force = fa
-    if k[_TAUD] > 0.0:
-        dda = (delta - da) / k[_TAUD]
-        delta = da
+    return _saturate(force, k[_FMAX]), _saturate(delta, k[_DMAX])
+
+
+@njit(inline="always", **_OPTIONS)
+def _plant(u, v, r, c, s, force, delta, m, iz, k):
+    """motion_rhs: the plant's 6 rates under the controls that act."""
     # body_forces
     a, b = k[_LF], k[_LR]
     inv_u = 1.0 / np.sqrt(u * u + k[_EPS2])
@@ -157,7 +195,6 @@ def _rhs(ref, j, x, y, psi, u, v, r, fa, da, m, iz, k):
     fx = force - fyf * math.sin(delta)
     fy = fyf_c + fyr
     mz = a * fyf_c - b * fyr
-    # plant_rhs
     return (
         u * c - v * s,
         u * s + v * c,
@@ -165,8 +202,6 @@ def _rhs(ref, j, x, y, psi, u, v, r, fa, da, m, iz, k):
         (fx - k[_CU] * u) / m + r * v,
         (fy - k[_CV] * v) / m - r * u,
         (mz - k[_CRZ] * r) / iz,
-        dfa,
-        dda,
     )
 
 
@@ -184,7 +219,7 @@ def closed_loop(
         the half steps.
     y0 : float64 array of shape (n, 8)
         Each robot's initial state, the actuators' outputs last.
-    k : float64 array of shape (n, 20)
+    k : float64 array of shape (n, 32)
         :func:`loop_constants`.
     dt : float
     n_steps, per_window : int
@@ -195,68 +230,59 @@ def closed_loop(
     worst : float64 array of shape (n,), zeros
         Out: largest true squared error, NaN once the state is not finite.
     states : float64 array of shape (n_steps + 1, 8, n) or (0, 8, n)
-        Out: the state at every grid point, if not empty.
+        Out: the state at every grid point, if not empty (the actuators'
+        outputs last; a robot without lag records its command there).
     """
     half, sixth = 0.5 * dt, dt / 6.0
     noisy = noise.shape[0] > 0
     record = states.shape[0] > 0
     for i in range(mass.shape[0]):
         m, iz, ki = mass[i], inertia[i], k[i]
+        lag_f, lag_d = ki[_TAUF] > 0.0, ki[_TAUD] > 0.0
         x, y, psi, u, v, r = y0[i, 0], y0[i, 1], y0[i, 2], y0[i, 3], y0[i, 4], y0[i, 5]
         fa, da = y0[i, 6], y0[i, 7]
+        # The stage-1 trigonometry and command: those of the state at the
+        # step's start, carried over from the end of the step before.
+        cs, sn = math.cos(psi), math.sin(psi)
+        cmd_f, cmd_d = _command(ref, 0, x, y, u, v, r, cs, sn, ki)
         w = worst[i]
         acc = 0.0
         for step in range(n_steps + 1):
             if step:
                 j = 2 * (step - 1)
-                a1, a2, a3, a4, a5, a6, a7, a8 = _rhs(
-                    ref, j, x, y, psi, u, v, r, fa, da, m, iz, ki
-                )
-                b1, b2, b3, b4, b5, b6, b7, b8 = _rhs(
-                    ref,
-                    j + 1,
-                    x + half * a1,
-                    y + half * a2,
-                    psi + half * a3,
-                    u + half * a4,
-                    v + half * a5,
-                    r + half * a6,
-                    fa + half * a7,
-                    da + half * a8,
-                    m,
-                    iz,
-                    ki,
-                )
-                c1, c2, c3, c4, c5, c6, c7, c8 = _rhs(
-                    ref,
-                    j + 1,
-                    x + half * b1,
-                    y + half * b2,
-                    psi + half * b3,
-                    u + half * b4,
-                    v + half * b5,
-                    r + half * b6,
-                    fa + half * b7,
-                    da + half * b8,
-                    m,
-                    iz,
-                    ki,
-                )
-                d1, d2, d3, d4, d5, d6, d7, d8 = _rhs(
-                    ref,
-                    j + 2,
-                    x + dt * c1,
-                    y + dt * c2,
-                    psi + dt * c3,
-                    u + dt * c4,
-                    v + dt * c5,
-                    r + dt * c6,
-                    fa + dt * c7,
-                    da + dt * c8,
-                    m,
-                    iz,
-                    ki,
-                )
+                fs = fa if lag_f else cmd_f
+                ds = da if lag_d else cmd_d
+                a1, a2, a3, a4, a5, a6 = _plant(u, v, r, cs, sn, fs, ds, m, iz, ki)
+                # stage 2
+                x2, y2, p2 = x + half * a1, y + half * a2, psi + half * a3
+                u2, v2, r2 = u + half * a4, v + half * a5, r + half * a6
+                cz, sz = math.cos(p2), math.sin(p2)
+                fs, ds = _command(ref, j + 1, x2, y2, u2, v2, r2, cz, sz, ki)
+                if lag_f:
+                    fs = ki[_EHF] * fa + ki[_AHF] * cmd_f + ki[_GHF] * fs
+                if lag_d:
+                    ds = ki[_EHD] * da + ki[_AHD] * cmd_d + ki[_GHD] * ds
+                b1, b2, b3, b4, b5, b6 = _plant(u2, v2, r2, cz, sz, fs, ds, m, iz, ki)
+                # stage 3
+                x2, y2, p2 = x + half * b1, y + half * b2, psi + half * b3
+                u2, v2, r2 = u + half * b4, v + half * b5, r + half * b6
+                cz, sz = math.cos(p2), math.sin(p2)
+                fs, ds = _command(ref, j + 1, x2, y2, u2, v2, r2, cz, sz, ki)
+                if lag_f:
+                    fs = ki[_EHF] * fa + ki[_AHF] * cmd_f + ki[_GHF] * fs
+                if lag_d:
+                    ds = ki[_EHD] * da + ki[_AHD] * cmd_d + ki[_GHD] * ds
+                c1, c2, c3, c4, c5, c6 = _plant(u2, v2, r2, cz, sz, fs, ds, m, iz, ki)
+                # stage 4
+                x2, y2, p2 = x + dt * c1, y + dt * c2, psi + dt * c3
+                u2, v2, r2 = u + dt * c4, v + dt * c5, r + dt * c6
+                cz, sz = math.cos(p2), math.sin(p2)
+                fs, ds = _command(ref, j + 2, x2, y2, u2, v2, r2, cz, sz, ki)
+                if lag_f:
+                    fs = ki[_E1F] * fa + ki[_A1F] * cmd_f + ki[_G1F] * fs
+                if lag_d:
+                    ds = ki[_E1D] * da + ki[_A1D] * cmd_d + ki[_G1D] * ds
+                d1, d2, d3, d4, d5, d6 = _plant(u2, v2, r2, cz, sz, fs, ds, m, iz, ki)
                 # rk4_batch's in-place order: k1 + 2 (k2 + k3) + k4, then * h/6.
                 x += (a1 + (b1 + c1) * 2.0 + d1) * sixth
                 y += (a2 + (b2 + c2) * 2.0 + d2) * sixth
@@ -264,8 +290,13 @@ def closed_loop(
                 u += (a4 + (b4 + c4) * 2.0 + d4) * sixth
                 v += (a5 + (b5 + c5) * 2.0 + d5) * sixth
                 r += (a6 + (b6 + c6) * 2.0 + d6) * sixth
-                fa += (a7 + (b7 + c7) * 2.0 + d7) * sixth
-                da += (a8 + (b8 + c8) * 2.0 + d8) * sixth
+                # The command at the new state (the next step's stage 1) and
+                # the actuators' outputs there.
+                cs, sn = math.cos(psi), math.sin(psi)
+                fs, ds = _command(ref, j + 2, x, y, u, v, r, cs, sn, ki)
+                fa = ki[_E1F] * fa + ki[_A1F] * cmd_f + ki[_G1F] * fs if lag_f else fs
+                da = ki[_E1D] * da + ki[_A1D] * cmd_d + ki[_G1D] * ds if lag_d else ds
+                cmd_f, cmd_d = fs, ds
             if record:
                 states[step, 0, i], states[step, 1, i], states[step, 2, i] = x, y, psi
                 states[step, 3, i], states[step, 4, i], states[step, 5, i] = u, v, r

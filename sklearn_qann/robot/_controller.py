@@ -129,8 +129,11 @@ class PDController:
             The plant state (rows 0-5; with actuator lags, rows 6-7 are the
             actuators' outputs, which the law does not read).
         params : RobotParams or RobotTable
-            Constants (wheelbase, viscous surge, actuator limits): shared, or
-            one value per robot (a table of arrays, broadcast over robots).
+            Constants (wheelbase, actuator limits): shared, or one value per
+            robot (a table of arrays, broadcast over robots); the drag
+            feed-forward reads ``feedforward_surge``, the shared nominal
+            ``viscous_surge`` (a table's robots may each have their own drag,
+            but the controller applies the one it was written with).
         trig : tuple of 2 ndarray, optional
             ``(cos psi, sin psi)`` of the state if already computed.
 
@@ -150,7 +153,11 @@ class PDController:
         e_n = cd * ey - sd * ex
         de_s = vd - (cd * vx + sd * vy)
         e_psi = sd * c - cd * s
-        force = self.kp_along * e_s + self.kd_along * de_s + params.viscous_surge * vd
+        # The drag feed-forward is the controller's own, nominal coefficient:
+        # a fixed controller does not know each robot's drag.
+        force = (
+            self.kp_along * e_s + self.kd_along * de_s + params.feedforward_surge * vd
+        )
         delta = (
             params.wheelbase * kd
             + self.k_cross * e_n

@@ -173,8 +173,8 @@ def make_robot_dataset(
         Ranges ``(low, high)`` by field name, e.g. ``{"cornering_front":
         (80.0, 120.0), "drive_lag": (0.0, 0.03)}``; ``low`` obeys the
         field's rule (> 0, or >= 0 for the viscous coefficients and the
-        lags) and ``low == high`` fixes the field; a lag's range must lie
-        above the simulator's step ``dt`` (a lag is 0 or at least ``dt``).
+        lags) and ``low == high`` fixes the field (a lag's range may start
+        at 0, whatever the simulator's step ``dt``).
         May hold ``mass`` and ``inertia`` instead of the two keywords.
     noise_std : float, default=0.0
         Position measurement noise in m (overrides the simulator's).

@@ -12,14 +12,35 @@ velocities :math:`u, v` and yaw rate :math:`r`.  The controller commands the
 rear-wheel drive force and the front steering angle, already saturated,
 :math:`(F_{cmd}, \delta_{cmd})`.  Without lag (``drive_lag = 0``) the
 command acts at once, :math:`F = F_{cmd}`; with a time constant
-:math:`\tau_F > 0` the force on the wheels is a state,
-:math:`\dot F = (F_{cmd} - F)/\tau_F`, and likewise :math:`\delta` with
+:math:`\tau_F > 0` the force on the wheels follows the first-order lag
+:math:`\tau_F \dot F = F_{cmd} - F`, and likewise :math:`\delta` with
 :math:`\tau_\delta` (``steer_lag``).  The actuators start at the saturated
 commands of the initial state, so that they start at rest
 (:math:`\dot F = \dot\delta = 0`): the robot starts on the path at its
-speed, and nothing is in transit.  A batch with any lagged robot carries
-the 8 states for all; a robot without lag passes its command through
-exactly, so its arithmetic is the 6-state one.
+speed, and nothing is in transit.  The recorded state of a batch with any
+lagged robot has 8 rows, the actuators' outputs last; a robot without lag
+passes its command through exactly, so its arithmetic is the 6-state one.
+
+The actuators are not integrated by RK4 (which is unstable for
+:math:`\tau < 0.36\,h` or so): their outputs are advanced by the exact
+solution of the lag for a command linear in time between two evaluations
+(first-order hold, :mod:`~sklearn_qann.robot._actuators`).  Over an interval
+:math:`s` from :math:`F_n`, with the commands :math:`c_n` at its start and
+:math:`c_s` at its end,
+
+.. math::
+
+    F(s) = E F_n + A c_n + G c_s, \quad E = e^{-s/\tau}, \quad
+    G = 1 - \frac{\tau}{s}(1 - E), \quad A = 1 - E - G,
+
+which tends to :math:`F(s) = c_s` as :math:`\tau \to 0^+` and is exactly
+that at :math:`\tau = 0` (:math:`E = A = 0`, :math:`G = 1`): the model is
+continuous in :math:`\tau` down to the lag-free one, for any step.  RK4 then
+integrates the 6 plant states with these outputs at its stages (stage 1: the
+output carried over; stages 2-3 and 4: the hold over :math:`h/2` and
+:math:`h` from the step's start to the stage's command), and after the step
+the output moves over the step to the command of the new state: second
+order in :math:`h` where a lag is on, RK4's arithmetic where none is.
 
 Tyres, with slip angles regularised at standstill,
 :math:`u_\varepsilon = \sqrt{u^2 + \varepsilon^2}`:
@@ -82,6 +103,7 @@ __all__ = [
     "axle_force_limits",
     "body_forces",
     "friction_limit",
+    "motion_rhs",
     "plant_rhs",
 ]
 
@@ -254,8 +276,50 @@ def body_forces(state, control, params, mass=None):
     }
 
 
+def motion_rhs(state, applied, mass, inertia, params, trig=None, out=None):
+    """Time derivative of the 6 plant states under the controls that act.
+
+    Parameters
+    ----------
+    state : ndarray of shape (6, n_robots) or more rows
+        ``(X, Y, psi, u, v, r)`` first (further rows are not read).
+    applied : ndarray of shape (2, n_robots)
+        Drive force (N) and steering angle (rad) acting on the plant
+        (:func:`actuator_output`, or the actuators' outputs at a stage).
+    mass, inertia : ndarray of shape (n_robots,)
+        Per-robot mass (kg) and yaw inertia (kg m^2).
+    params : RobotParams or RobotTable
+        The other constants.
+    trig : tuple of 2 ndarray, optional
+        ``(cos psi, sin psi)`` if already computed.
+    out : ndarray with at least 6 rows, optional
+        Where to write the derivatives (its first 6 rows).
+
+    Returns
+    -------
+    dstate : ndarray of shape (6, n_robots)
+        ``out[:6]`` if given.
+    """
+    psi, u, v, r = state[2], state[3], state[4], state[5]
+    f = body_forces(state, applied, params, mass)
+    c, s = (np.cos(psi), np.sin(psi)) if trig is None else trig
+    if out is None:
+        out = np.empty((N_STATE,) + np.shape(u))
+    out[0] = u * c - v * s
+    out[1] = u * s + v * c
+    out[2] = r
+    out[3] = (f["Fx"] - params.viscous_surge * u) / mass + r * v
+    out[4] = (f["Fy"] - params.viscous_sway * v) / mass - r * u
+    out[5] = (f["Mz"] - params.viscous_yaw * r) / inertia
+    return out[:N_STATE]
+
+
 def plant_rhs(t, state, control, mass, inertia, params, trig=None):
     """Time derivative of the state, ``f(t, state, control, params)``.
+
+    The continuous model, lags included (e.g. for an adaptive ODE solver).
+    The simulator's routes do not give its 8 rows to RK4: they step the
+    actuators exactly (the module's text) and use :func:`motion_rhs`.
 
     Parameters
     ----------
@@ -296,17 +360,9 @@ def plant_rhs(t, state, control, mass, inertia, params, trig=None):
     >>> float(d[3, 0]), float(d[6, 0])  # (2 N - 2 N) / 5 kg
     (0.0, 500.0)
     """
-    psi, u, v, r = state[2], state[3], state[4], state[5]
     applied = actuator_output(state, control, params)
-    f = body_forces(state, applied, params, mass)
-    c, s = (np.cos(psi), np.sin(psi)) if trig is None else trig
     out = np.empty_like(state)
-    out[0] = u * c - v * s
-    out[1] = u * s + v * c
-    out[2] = r
-    out[3] = (f["Fx"] - params.viscous_surge * u) / mass + r * v
-    out[4] = (f["Fy"] - params.viscous_sway * v) / mass - r * u
-    out[5] = (f["Mz"] - params.viscous_yaw * r) / inertia
+    motion_rhs(state, applied, mass, inertia, params, trig, out=out)
     if state.shape[0] == N_STATE_LAGGED:
         for k, lag in enumerate((params.drive_lag, params.steer_lag)):
             on = lag > 0

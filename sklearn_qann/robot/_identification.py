@@ -60,7 +60,6 @@ With ``estimate_viscous=True`` the viscous coefficients are unknowns too
 from numbers import Real
 
 import numpy as np
-from scipy.signal import savgol_filter
 from sklearn.utils import Bunch
 
 from ._dynamics import body_forces
@@ -117,6 +116,10 @@ def _kinematics(pose, dt, window_length, polyorder, trim):
     ``pose`` is (n_robots, n_t, 3); every array returned is (n_robots, n_kept)
     and ``kept`` is the slice of the samples kept.
     """
+    # Imported here: scipy.signal costs 0.3 s at start-up, a log's
+    # identification needs it only when the log carries its commands.
+    from scipy.signal import savgol_filter
+
     n_t = pose.shape[1]
     kept = slice(trim, n_t - trim)
 

@@ -136,6 +136,11 @@ class RobotParams:
         """Axle distance ``lf + lr`` in m."""
         return self.lf + self.lr
 
+    @property
+    def feedforward_surge(self):
+        """The surge drag the controller feeds forward: ``viscous_surge``."""
+        return self.viscous_surge
+
     def replace(self, **changes):
         """Return a copy with some constants changed (the original is frozen).
 
@@ -209,6 +214,8 @@ class RobotTable:
                 value = np.full(self.n, getattr(params, name))
             setattr(self, name, value)
         self.wheelbase = self.lf + self.lr
+        # The controller's feed-forward: the shared value, never a robot's own.
+        self.feedforward_surge = np.full(self.n, params.viscous_surge)
         if "speed_eps" in per_robot:
             eps_sq = [e**2 for e in self.speed_eps.tolist()]
         else:

@@ -46,6 +46,7 @@ from sklearn.utils import check_array
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import _check_feature_names_in, validate_data
 
+from ._actuators import rk4_lagged
 from ._batch import (  # noqa: F401 - the helpers' historical home is here
     _REF_KEYS,
     CONSTANT_NAMES,
@@ -61,7 +62,6 @@ from ._batch import (  # noqa: F401 - the helpers' historical home is here
     _rows,
     check_columns,
     check_constants,
-    check_lags,
     check_table_values,
     robot_table,
 )
@@ -189,7 +189,10 @@ def _integrate(table, tables, controller, dt, observe):
 
     # A robot that loses the path may overflow; it is detected and reported.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        rk4_batch(rhs, y0, n_steps, dt, observe)
+        if table.lagged:  # the actuators stepped exactly, as the compiled loop
+            rk4_lagged(controller, stage_refs, table, y0, n_steps, dt, observe)
+        else:
+            rk4_batch(rhs, y0, n_steps, dt, observe)
 
 
 #: Whether PDController's loop runs compiled (``_closed_loop``); the tests
@@ -218,7 +221,7 @@ def _integrate_compiled(table, tables, controller, dt, per_window, noise, record
         np.ascontiguousarray(table.inertia, dtype=np.float64),
         np.ascontiguousarray(np.stack([ref[key] for key in _REF_KEYS])),
         np.ascontiguousarray(y0.T),
-        loop_constants(table, controller),
+        loop_constants(table, controller, dt),
         float(dt),
         int(n_steps),
         int(per_window),
@@ -487,7 +490,11 @@ def simulate(
     :mod:`~sklearn_qann.robot._dynamics`, :class:`PDController`) is
     integrated by fixed-step RK4: compiled robot by robot for a
     :class:`PDController` (:mod:`~sklearn_qann.robot._closed_loop`), as one
-    NumPy batch for any other controller, with the same arithmetic.
+    NumPy batch for any other controller, with the same arithmetic.  The
+    actuator lags are not RK4 states: their outputs are stepped by the exact
+    solution of the lag for a command linear over each half step
+    (:mod:`~sklearn_qann.robot._actuators`), so any lag >= 0 works at any
+    ``dt``, and the features are continuous in the lag down to 0 (no lag).
 
     Parameters
     ----------
@@ -506,8 +513,9 @@ def simulate(
     controller : PDController, default=None
         Fixed gains; ``None`` uses the nominal tuning.
     dt : float, default=0.01
-        RK4 step in s (also the sampling period of the logs); an actuator lag
-        must be 0 or at least ``dt``.
+        RK4 step in s (also the sampling period of the logs).  Any actuator
+        lag >= 0 works with any step: the actuators are stepped exactly for
+        a command linear over each half step (second order in ``dt``).
     n_checkpoints : int, default=20
         Number of RMSE windows.
     cumulative : bool, default=False
@@ -533,8 +541,7 @@ def simulate(
     ------
     ValueError
         On invalid mass, inertia or constants (naming the field and rows),
-        an actuator lag shorter than ``dt``, or lost robots (naming the rows
-        and their parameters).
+        or lost robots (naming the rows and their parameters).
 
     Examples
     --------
@@ -559,7 +566,6 @@ def simulate(
     _check_args(dt, n_checkpoints, noise_std, max_tracking_error, heading_noise_std)
     path, params, controller = _defaults(path, params, controller)
     table = robot_table(params, check_constants(mass, inertia, constants))
-    check_lags(table, dt)
     return _run_full(
         table,
         path=path,
@@ -610,7 +616,8 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
     controller : PDController, default=None
         Fixed PD gains; ``None`` uses the nominal tuning.
     dt : float, default=0.01
-        RK4 step in s; an actuator lag must be 0 or at least ``dt``.
+        RK4 step in s; the actuator lags (any value >= 0) are stepped by
+        their exact solution for a command linear over each half step.
     n_checkpoints : int, default=20
         Number of RMSE windows (output columns).
     cumulative : bool, default=False
@@ -803,8 +810,7 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         -------
         self : CarLikeRobotSimulator
         """
-        X, names = self._validate_X(X, reset=True)
-        check_lags(self._table(X, names), self.dt)
+        self._validate_X(X, reset=True)
         return self
 
     def _table(self, X, names):
@@ -831,13 +837,12 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         Raises
         ------
         ValueError
-            For bad values or columns, a lag shorter than ``dt``, or robots
-            that lose the path (the messages name the columns and rows).
+            For bad values or columns, or robots that lose the path (the
+            messages name the columns and rows).
         """
         self._validate_params()
         X, names = self._validate_X(X, reset=False)
         table = self._table(X, names)
-        check_lags(table, self.dt)
         path, _, controller = _defaults(self.path, self.params, self.controller)
         n = table.n
         size = n if self.chunk_size is None else self.chunk_size

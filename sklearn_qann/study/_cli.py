@@ -8,6 +8,7 @@ before anything is written.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from ..identify._cli import COMMANDS as ROBOT_COMMANDS
@@ -126,6 +127,21 @@ def build_parser():
     )
     add_commands(sub)
     return parser
+
+
+def console_main():
+    """The ``sklearn-qann`` script and ``python -m sklearn_qann``: :func:`main`.
+
+    After ``identify`` the process ends without the interpreter's teardown
+    (numba's compiler and SciPy take 0.8 s of a few seconds to unload):
+    its output is flushed and every file it wrote is closed by then.
+    """
+    code = main()
+    if sys.argv[1:2] == ["identify"]:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code or 0)
+    return code
 
 
 def main(argv=None):

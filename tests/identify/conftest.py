@@ -1,5 +1,8 @@
 """Identifiers shared by the identify tests: trained once per session."""
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -24,6 +27,7 @@ def small_identifier():
         n_robots=400,
         n_calibration=100,
         n_validation=50,
+        n_refined=100,
         max_runs=5,
         max_iter=300,
         random_state=0,
@@ -32,7 +36,7 @@ def small_identifier():
 
 @pytest.fixture(scope="session")
 def small_identifier_file(small_identifier, tmp_path_factory):
-    file = tmp_path_factory.mktemp("identifier") / "small.skops"
+    file = tmp_path_factory.mktemp("identifier") / "small.npz"
     save_identifier(small_identifier, file)
     return file
 
@@ -41,7 +45,7 @@ def _train(folder, name, *options):
     """``sklearn-qann train`` as a user runs it: the file it writes."""
     from sklearn_qann.study import main
 
-    file = folder / f"{name}.skops"
+    file = folder / f"{name}.npz"
     assert main(["train", "--out", str(file), *map(str, options)]) == 0
     return file
 
@@ -93,3 +97,16 @@ def coverage_band():
         return count.ppf(tail) / n_test, count.ppf(1 - tail) / n_test
 
     return band
+
+
+@pytest.fixture(scope="session")
+def foreign_plant():
+    """``foreign_plant.py``: a plant the package's model does not describe.
+
+    A standalone module beside the tests, loaded by its path.
+    """
+    file = Path(__file__).with_name("foreign_plant.py")
+    spec = importlib.util.spec_from_file_location("foreign_plant", file)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -1,6 +1,7 @@
 """``sklearn-qann config | reference | train | identify`` as a user runs them."""
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -70,11 +71,12 @@ def test_train_text_reports_validation(small_identifier):
         "validation on 50 simulated robots (CANN, paper features, 1 mm noise, "
         "50 Hz logs; drawn per robot besides the targets: none)"
     ) in text
-    assert text.count("RMSE") == 4 and "90 % intervals cover" in text
+    assert text.count("RMSE") == 6 and "90 % intervals cover" in text
+    assert "refined, 1 run" in text and "the model check flags" in text
 
 
 def test_train_refuses_before_simulating(tmp_path, capsys):
-    out = tmp_path / "id.skops"
+    out = tmp_path / "id.npz"
     bad = tmp_path / "robot.toml"
     bad.write_text("[robot]\nmass = 'heavy'\n")
     status, stdout, err = run(capsys, "train", "--out", out, "--config", bad)
@@ -134,10 +136,14 @@ def test_same_robot_adds_a_narrower_combined_row(
     rows = json.loads(out)
     assert status == 0 and [r["file"] for r in rows][-1] == "combined"
     combined, single = rows[-1], rows[0]
-    assert combined["mass"] == pytest.approx(np.mean([r["mass"] for r in rows[:3]]))
+    # One joint fit of the three logs: near the runs' mean, a third of the
+    # information each, so about 1 / sqrt(3) of a single run's width.
     width = lambda r, t: r[f"{t}_high"] - r[f"{t}_low"]  # noqa: E731
-    assert width(combined, "mass") < width(single, "mass")
-    assert width(combined, "inertia") < width(single, "inertia")
+    for t in ("mass", "inertia"):
+        mean = np.mean([r[t] for r in rows[:3]])
+        assert abs(combined[t] - mean) < 0.2 * width(single, t)
+        assert width(combined, t) < 0.75 * width(single, t)
+    assert combined["fit"] == "ok"
 
 
 def test_csv_and_mcap_give_the_same_estimate(
@@ -162,14 +168,41 @@ def test_csv_and_mcap_give_the_same_estimate(
         assert rows[0][key] == pytest.approx(rows[1][key], rel=1e-9, abs=0)
 
 
-def test_extrapolation_is_a_warning(small_identifier_file, tmp_path, capsys):
+def test_a_robot_outside_the_model_is_a_misfit(small_identifier_file, tmp_path, capsys):
     heavy = simulate([35.0], [0.2], noise_std=0.001, random_state=0)
     write_log(log_from_simulation(heavy, 0, sample_rate=50.0), tmp_path / "heavy.csv")
     status, out, err = run(
-        capsys, "identify", small_identifier_file, tmp_path / "heavy.csv"
+        capsys,
+        "identify",
+        small_identifier_file,
+        tmp_path / "heavy.csv",
+        "--format",
+        "json",
     )
-    assert status == 0 and "heavy.csv" in out
-    assert "warning: heavy.csv: its features fall outside the range" in err
+    assert status == 0
+    row = json.loads(out)[0]
+    assert row["fit"] == "misfit" and row["residual_mm"] > 3 * row["noise_mm"]
+    assert len(err.strip().splitlines()) == 1
+    assert re.search(r"warning: heavy.csv: misfit: .* Try: wider \[ranges\]", err)
+
+
+def test_plot_writes_one_figure_per_log(small_identifier_file, tmp_path, capsys):
+    for i, mass in enumerate((8.0, 15.0)):
+        r = simulate([mass], [0.2], noise_std=0.001, random_state=i)
+        write_log(log_from_simulation(r, 0, sample_rate=50.0), tmp_path / f"r{i}.csv")
+    status, out, _ = run(
+        capsys,
+        "identify",
+        small_identifier_file,
+        tmp_path / "r0.csv",
+        tmp_path / "r1.csv",
+        "--plot",
+        tmp_path / "figures",
+    )
+    assert status == 0
+    names = sorted(p.name for p in (tmp_path / "figures").iterdir())
+    assert names == ["r0.png", "r1.png"]
+    assert all((tmp_path / "figures" / n).stat().st_size > 10_000 for n in names)
 
 
 # -- bad input: exit 2, one line naming the file and the problem -------------
@@ -253,11 +286,11 @@ def test_bad_logs_exit_2_with_one_line(
 
 
 def test_bad_identifier_files(csv_log, tmp_path, capsys):
-    fake = tmp_path / "fake.skops"
+    fake = tmp_path / "fake.npz"
     fake.write_text("this is not an identifier")
     for file, problem in (
-        (fake, "fake.skops: not an identifier file"),
-        (tmp_path / "none.skops", "none.skops: no such file"),
+        (fake, "fake.npz: not an identifier file"),
+        (tmp_path / "none.npz", "none.npz: no such file"),
     ):
         status, out, err = run(capsys, "identify", file, csv_log)
         assert status == 2 and out == "" and problem in err

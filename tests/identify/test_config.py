@@ -5,6 +5,7 @@ import pytest
 
 from sklearn_qann.identify import ConfigError, RobotConfig, config_to_toml, load_config
 from sklearn_qann.identify._config import (
+    ACTUATOR_RANGES,
     NOMINAL_RANGES,
     NUISANCE_RANGES,
     config_from_dict,
@@ -26,7 +27,14 @@ def test_defaults_are_the_packages():
 
 def test_defaults_randomise_what_nobody_knows():
     config = RobotConfig()
-    assert config.nuisances == tuple(name for name, _ in NUISANCE_RANGES)
+    drawn = NUISANCE_RANGES + ACTUATOR_RANGES
+    assert config.nuisances == tuple(name for name, _ in drawn)
+    # Real actuators lag, real tyres saturate: both are drawn per robot.
+    assert dict(ACTUATOR_RANGES) == {
+        "drive_lag": (0.0, 0.05),
+        "steer_lag": (0.0, 0.05),
+        "tyre_friction": (0.5, 2.0),
+    }
     nominal = RobotParams()
     for name, (low, high) in NUISANCE_RANGES:
         value = getattr(nominal, name)
@@ -143,6 +151,25 @@ def test_bad_files_name_the_key(tmp_path, text, match):
         load_config(file)
 
 
+def test_ranges_start_at_zero_only_where_the_field_may_be_zero():
+    # The viscous coefficients and the actuator lags may be 0 (none).
+    extra = (("drive_lag", (0.0, 0.05)), ("viscous_yaw", (0.0, 0.1)))
+    config = RobotConfig(ranges=NOMINAL_RANGES + extra)
+    assert dict(config.ranges)["drive_lag"] == (0.0, 0.05)
+    assert dict(config.ranges)["viscous_yaw"] == (0.0, 0.1)
+    for name, value, match in (
+        ("cornering_front", (0.0, 120.0), r"cornering_front must satisfy 0 < low"),
+        ("steer_lag", (-0.01, 0.05), r"steer_lag must satisfy 0 <= low < high"),
+        ("drive_lag", (0.0, 0.0), r"drive_lag must satisfy 0 <= low < high"),
+    ):
+        with pytest.raises(
+            ConfigError, match=rf"ranges: {match}.*got \[{value[0]}, {value[1]}\]"
+        ):
+            RobotConfig(ranges=NOMINAL_RANGES + ((name, value),))
+    with pytest.raises(ConfigError, match=r"ranges: mass must satisfy 0 < low < high"):
+        RobotConfig(ranges=(("mass", (0.0, 20.0)), ("inertia", (0.1, 0.25))))
+
+
 def test_missing_file(tmp_path):
     with pytest.raises(ConfigError, match=r"nothing.toml: no such file"):
         load_config(tmp_path / "nothing.toml")
@@ -156,3 +183,17 @@ def test_replace_and_unknown_fields():
         RobotConfig(params={"mass": 1.0})
     with pytest.raises(ConfigError, match=r"path_options: unknown key"):
         config_from_dict({}).replace(path_options=(("sped", 1.0),))
+
+
+def test_heading_noise_in_the_log_section(tmp_path):
+    default = RobotConfig()
+    # Unset: two markers on the axles, sqrt(2) * 1 mm / 0.4 m.
+    assert default.heading_noise_std == pytest.approx(np.sqrt(2) * 0.001 / 0.4)
+    assert "# heading_noise_mrad = 3.536" in config_to_toml(default)
+    config = RobotConfig(heading_noise_mrad=2.0)
+    assert config.heading_noise_std == 0.002
+    file = tmp_path / "robot.toml"
+    file.write_text(config_to_toml(config))
+    assert load_config(file) == config
+    with pytest.raises(ConfigError, match=r"heading_noise_mrad must be >= 0, got -1.0"):
+        RobotConfig(heading_noise_mrad=-1.0)

@@ -1,14 +1,11 @@
 """RobotIdentifier's interface: fit from nothing, predict, intervals, runs."""
 
-import warnings
-
 import numpy as np
 import pytest
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 
 from sklearn_qann.identify import (
-    ExtrapolationWarning,
     RobotConfig,
     RobotIdentifier,
     make_identifier,
@@ -32,7 +29,10 @@ def test_fitted_attributes(small_identifier):
     assert ident.targets_ == ("mass", "inertia")
     assert ident.n_features_in_ == 20
     assert ident.calibration_scores_.shape == (5, 100, 2)
-    assert ident.feature_range_.shape == (2, 20)
+    assert ident.refine_scores_.shape == (100, 2)
+    assert ident.check_scores_.shape == (100,)
+    # The 99 % threshold of chi-square per degree of freedom near 1.
+    assert 1.0 < ident.check_threshold_ < 1.3
     assert ident.config_ == RobotConfig(ranges=NOMINAL_RANGES, features="paper")
     v = ident.validation_
     assert set(v) == {
@@ -42,8 +42,14 @@ def test_fitted_attributes(small_identifier):
         "coverage",
         "rmse_5_runs",
         "coverage_5_runs",
+        "rmse_refined",
+        "coverage_refined",
+        "flagged_refined",
     }
     assert v["n_robots"] == 50
+    # With every other constant known, the fit beats the small network.
+    for t in ident.targets_:
+        assert v["rmse_refined"][t] < 0.5 * v["rmse"][t]
 
 
 def test_predictions_and_intervals(small_identifier):
@@ -82,26 +88,50 @@ def test_reproducible_from_random_state():
         n_robots=100,
         n_calibration=20,
         n_validation=10,
+        n_refined=10,
         max_runs=2,
         max_iter=50,
         random_state=3,
     )
     a, b = RobotIdentifier(**kwargs).fit(), RobotIdentifier(**kwargs).fit()
     np.testing.assert_array_equal(a.calibration_scores_, b.calibration_scores_)
+    np.testing.assert_array_equal(a.refine_scores_, b.refine_scores_)
+    assert a.check_threshold_ == b.check_threshold_
     assert a.validation_ == b.validation_
 
 
-def test_extrapolation_warns(small_identifier):
-    heavy = _features(small_identifier, [30.0], [0.2])  # outside [5, 20] kg
-    assert small_identifier.extrapolates(heavy).all()
-    with pytest.warns(
-        ExtrapolationWarning, match=r"1 of 1 row\(s\) have features outside"
-    ):
-        small_identifier.predict(heavy)
-    inside = _features(small_identifier, [12.0], [0.18])
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", ExtrapolationWarning)
-        small_identifier.predict(inside)
+def test_identify_refines_checks_and_reports_the_logs_noise(small_identifier):
+    run = simulate([12.0, 7.0], [0.18, 0.12], noise_std=0.002, random_state=4)
+    logs = [log_from_simulation(run, i, sample_rate=50.0) for i in range(2)]
+    results = small_identifier.identify(logs, same_robot=True)
+    assert len(results) == 3
+    for result, truth in zip(results[:2], ([12.0, 0.18], [7.0, 0.12])):
+        assert result.fit == "ok"
+        assert result.noise_mm == pytest.approx(2.0, abs=0.2)
+        assert result.residual_mm == pytest.approx(result.noise_mm, rel=0.1)
+        low, high = result.interval.T
+        assert (low < result.estimate).all() and (result.estimate < high).all()
+        # Refined to a few hundredths of a kg from a 300-iteration network.
+        assert abs(result.estimate[0] - truth[0]) < 0.1
+    # Two robots fitted as one: the joint fit cannot describe both.
+    assert results[2].fit == "misfit"
+    unrefined = small_identifier.identify(logs, refine=False)
+    assert [r.fit for r in unrefined] == ["unchecked"] * 2
+    assert unrefined[0].residual_mm is None
+
+
+def test_the_network_interval_widens_with_the_logs_noise(small_identifier):
+    run = simulate([12.0], [0.18], noise_std=0.001, random_state=4)
+    noisy = simulate([12.0], [0.18], noise_std=0.003, random_state=4)
+    widths = [
+        np.diff(
+            small_identifier.identify(
+                log_from_simulation(r, 0, sample_rate=50.0), refine=False
+            )[0].interval
+        )
+        for r in (run, noisy)
+    ]
+    np.testing.assert_allclose(widths[1] / widths[0], 3.0, rtol=0.15)
 
 
 def test_errors(small_identifier):

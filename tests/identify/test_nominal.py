@@ -7,12 +7,10 @@ constant known exactly) and the paper's features. Logs are written from
 files), and read back as a user's logs are.
 """
 
-import warnings
-
 import numpy as np
 import pytest
 
-from sklearn_qann.identify import ExtrapolationWarning, load_identifier
+from sklearn_qann.identify import load_identifier
 from sklearn_qann.robot import log_from_simulation, read_log, write_log
 
 THRESHOLDS = {"mass": 0.025, "inertia": 0.003}  # kg, kg m^2
@@ -41,9 +39,7 @@ def _rmse(pred, truth):
 
 def test_single_logs_meet_the_accuracy_targets(identifier, single_runs):
     X, truth = single_runs
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", ExtrapolationWarning)  # all in range
-        rmse = _rmse(identifier.predict(X), truth)
+    rmse = _rmse(identifier.predict(X), truth)
     for j, target in enumerate(identifier.targets_):
         assert rmse[j] <= THRESHOLDS[target], (target, rmse[j])
 
@@ -81,12 +77,16 @@ def test_five_runs_combined_beat_one_run(identifier, single_runs, test_robots):
 
 def test_the_file_carries_what_it_was_trained_to(identifier, coverage_band):
     v = identifier.validation_
-    assert v["n_robots"] == 500
-    low, high = coverage_band(500, identifier.n_calibration)
+    assert v["n_robots"] == 200
+    low, high = coverage_band(200, identifier.n_calibration)
+    refined_low, refined_high = coverage_band(200, identifier.n_refined)
     for target in identifier.targets_:
         assert v["rmse"][target] <= THRESHOLDS[target]
         assert low <= v["coverage"][target] <= high
         assert v["rmse_5_runs"][target] < v["rmse"][target]
+        assert v["rmse_refined"][target] < v["rmse"][target]
+        assert refined_low <= v["coverage_refined"][target] <= refined_high
+    assert v["flagged_refined"] <= 0.05
     assert identifier.config_.noise_mm == 1.0
     assert identifier.config_.features == "paper"
     assert identifier.config_.nuisances == ()

@@ -14,6 +14,7 @@ from sklearn_qann.robot import (
     default_path,
     simulate,
 )
+from sklearn_qann.robot._actuators import hold_coefficients
 from sklearn_qann.robot._closed_loop import loop_constants
 from sklearn_qann.robot._params import RobotTable
 
@@ -58,8 +59,24 @@ def _both_routes(monkeypatch, run):
             ),
             "controller": PDController(k_yaw_rate=0.1, kd_along=30.0),
         },
+        # Lags shorter and longer than the step, and friction.
+        {"params": RobotParams(drive_lag=0.004, steer_lag=0.03, tyre_friction=0.8)},
+        {
+            "dt": 0.02,
+            "path": SHORT,
+            "params": RobotParams(drive_lag=0.03, steer_lag=1e-4),
+        },
     ],
-    ids=["default", "noise", "cumulative", "dt-path", "chunks", "params-gains"],
+    ids=[
+        "default",
+        "noise",
+        "cumulative",
+        "dt-path",
+        "chunks",
+        "params-gains",
+        "lags",
+        "lags-dt",
+    ],
 )
 def test_transform_features_equal_numpy_batch(monkeypatch, kw, assert_same_routes):
     sim = CarLikeRobotSimulator(**kw)
@@ -85,6 +102,34 @@ def test_simulate_trajectories_equal_numpy_batch(monkeypatch, assert_same_routes
         )
 
     compiled, numpy = _both_routes(monkeypatch, run)
+    assert_same_routes(compiled, numpy)
+
+
+LAGS = [0.0, 1e-9, 0.001, 0.005, 0.0099, 0.01, 0.02, 0.05, 1.0]
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.0025])
+def test_lagged_trajectories_equal_numpy_batch(monkeypatch, dt, assert_same_routes):
+    # Per-robot lags from none through far below to far above the step.
+    n = len(LAGS)
+    constants = {"drive_lag": LAGS, "steer_lag": LAGS[-2::-1] + [0.1]}
+
+    def run():
+        res = simulate(
+            ROBOTS[:n, 0], ROBOTS[:n, 1], constants=constants, path=SHORT, dt=dt
+        )
+        return np.concatenate(
+            [
+                res.pose.ravel(),
+                res.velocity.ravel(),
+                res.control.ravel(),
+                res.command.ravel(),
+                res.features.ravel(),
+            ]
+        )
+
+    compiled, numpy = _both_routes(monkeypatch, run)
+    assert np.isfinite(compiled).all()
     assert_same_routes(compiled, numpy)
 
 
@@ -160,13 +205,20 @@ def test_loop_constants_layout():
     table = RobotTable(
         params, 2, {"mass": np.array([5.0, 10.0]), "drive_lag": np.array([0.0, 0.02])}
     )
-    k = loop_constants(table, ctrl)
-    assert k.dtype == np.float64 and k.shape == (2, 20)
+    k = loop_constants(table, ctrl, 0.01)
+    assert k.dtype == np.float64 and k.shape == (2, 33)
     assert (k[:, 9] == params.speed_eps**2).all() and (
         k[:, 10] == params.wheelbase
     ).all()
     assert (k[:, 0] == 0.25).all() and (k[:, 13] == 1.3).all()
     assert k[:, 16].tolist() == [0.0, 0.02] and (k[:, 17] == 0.0).all()
-    assert np.isinf(k[:, 18:]).all()  # no friction limit
-    k = loop_constants(RobotTable(params.replace(tyre_friction=0.5), 1), ctrl)
+    assert np.isinf(k[:, 18:20]).all()  # no friction limit
+    # The hold coefficients (E, A, G) of the drive and the steering over
+    # dt / 2 (columns 20-25), then dt (26-31): no lag is (0, 0, 1).
+    for col, s in ((20, 0.005), (26, 0.01)):
+        E, A, G = hold_coefficients(np.array([0.0, 0.02]), s)
+        np.testing.assert_array_equal(k[:, col : col + 3], np.column_stack([E, A, G]))
+        assert k[:, col + 3 : col + 6].tolist() == [[0.0, 0.0, 1.0]] * 2
+    assert k[1, 26] == np.exp(-0.5) and k[0, 26:29].tolist() == [0.0, 0.0, 1.0]
+    k = loop_constants(RobotTable(params.replace(tyre_friction=0.5), 1), ctrl, 0.01)
     assert k[0, 18] == 0.5 * (12.5 * 9.81 * 0.2 / 0.45)

@@ -26,6 +26,7 @@ from sklearn_qann.robot import (
     simulate,
 )
 from sklearn_qann.robot._dynamics import axle_force_limits, friction_limit
+from sklearn_qann.robot._params import RobotTable
 
 DATA = __import__("pathlib").Path(__file__).parent / "data"
 SHORT = Path([Line(1.0), Arc(0.8, np.pi / 2, speed=1.5), Line(1.0)], speed=1.0)
@@ -54,8 +55,9 @@ CONSTANTS = pd.DataFrame(
         "viscous_surge": [2.0, 0.0, 2.6, 1.4, 2.0, 2.0],
         "viscous_yaw": [0.05, 0.04, 0.06, 0.0, 0.05, 0.05],
         "speed_eps": [0.05, 0.08, 0.05, 0.03, 0.05, 0.05],
-        "drive_lag": [0.0, 0.02, 0.03, 0.0, 0.05, 0.0],
-        "steer_lag": [0.0, 0.03, 0.0, 0.02, 0.04, 0.0],
+        # Lags above and below the step dt = 0.01 s.
+        "drive_lag": [0.0, 0.02, 0.03, 0.004, 0.05, 0.0],
+        "steer_lag": [0.0, 0.03, 0.0007, 0.02, 0.04, 0.0],
         "tyre_friction": [np.inf, 0.8, 0.6, np.inf, 1.0, np.inf],
     }
 )
@@ -116,10 +118,15 @@ def test_lags_off_and_no_friction_limit_give_todays_features(
 
 # -- per-robot constants: the robot alone, to the bit ------------------------------
 def _alone(row, **kw):
-    """Robot ``row`` simulated alone with its constants in ``params``."""
-    own = row.drop(["mass", "inertia"]).to_dict()
+    """Robot ``row`` simulated alone with its constants in ``params``.
+
+    Its surge drag stays a per-robot column: the controller feeds forward
+    the shared (nominal) drag, not the robot's own.
+    """
+    own = row.drop(["mass", "inertia", "viscous_surge"]).to_dict()
     sim = CarLikeRobotSimulator(path=SHORT, params=RobotParams(**own), **kw)
-    return sim.transform([[row["mass"], row["inertia"]]])[0]
+    X = pd.DataFrame([row[["mass", "inertia", "viscous_surge"]]])
+    return sim.transform(X)[0]
 
 
 @pytest.mark.parametrize(
@@ -285,11 +292,19 @@ def test_actuators_follow_their_first_order_lag_from_a_steady_start():
     out, cmd, dt = res.control[0], res.command[0], res.dt
     # A steady start: the actuators begin at the commands of the initial state.
     np.testing.assert_array_equal(out[0], cmd[0])
-    # dF/dt = (F_cmd - F) / tau, by central differences on the step grid.
+    # dF/dt = (F_cmd - F) / tau, by central differences on the step grid
+    # (their O(dt^2) error: 0.3 % and 0.4 % of the largest rate).
     rate = (out[2:] - out[:-2]) / (2 * dt)
     expected = (cmd[1:-1] - out[1:-1]) / np.array([tau_f, tau_d])
     scale = np.abs(expected).max(axis=0)
-    assert (np.abs(rate - expected).max(axis=0) < 0.02 * scale).all()
+    assert (np.abs(rate - expected).max(axis=0) < 0.01 * scale).all()
+    # From grid point to grid point, the outputs are the lag's exact solution
+    # for the command linear between the two (test_lags.py has more).
+    tau = np.array([tau_f, tau_d])
+    E = np.exp(-dt / tau)
+    G = 1.0 - tau / dt * (1.0 - E)
+    step = E * out[:-1] + (1.0 - E - G) * cmd[:-1] + G * cmd[1:]
+    np.testing.assert_allclose(out[1:], step, rtol=0, atol=1e-14 * np.abs(out).max())
     # Without lag the applied controls are the commands.
     plain = simulate([12.5], [0.175])
     np.testing.assert_array_equal(plain.control, plain.command)
@@ -350,9 +365,13 @@ def test_feature_names_with_other_constants():
             r"tyre_friction must be > 0, got zero in row\(s\) \[1\]",
         ),
         (
-            {"drive_lag": [0.0, 0.02, 0.004]},
-            r"drive_lag must be 0 \(no lag\) or >= dt=0.01 s .*got \[0.004\] "
+            {"drive_lag": [0.0, 0.02, -0.004]},
+            r"Negative values in data: drive_lag must be >= 0, got \[-0.004\] "
             r"in row\(s\) \[2\]",
+        ),
+        (
+            {"steer_lag": [0.0, np.nan, 0.004]},
+            r"X contains non-finite values \(NaN or inf\) in steer_lag, row\(s\) \[1\]",
         ),
     ],
     ids=[
@@ -363,7 +382,8 @@ def test_feature_names_with_other_constants():
         "negative",
         "zero",
         "friction-zero",
-        "lag-below-dt",
+        "lag-negative",
+        "lag-nan",
     ],
 )
 def test_bad_constants_name_the_column_and_rows(change, match):
@@ -400,17 +420,25 @@ def test_arrays_carry_mass_and_inertia_only():
         CarLikeRobotSimulator().transform(np.ones((4, 3)))
 
 
-def test_shared_lag_below_dt_is_named():
-    with pytest.raises(
-        ValueError, match=r"RobotParams.steer_lag=0.005 s must be 0 \(no lag\) or >= dt"
-    ):
-        CarLikeRobotSimulator(params=RobotParams(steer_lag=0.005)).transform(
-            [[10.0, 0.2]]
+def test_lags_shorter_than_the_step_simulate():
+    # Shared (params) and per-robot lags below dt = 0.01 s run, in both the
+    # transformer and simulate, and a smaller step changes little.
+    for dt in (0.01, 0.005):
+        sim = CarLikeRobotSimulator(
+            path=SHORT, params=RobotParams(steer_lag=0.005), dt=dt
         )
-    # A smaller step resolves it.
-    CarLikeRobotSimulator(
-        path=SHORT, params=RobotParams(steer_lag=0.005), dt=0.005
-    ).transform([[10.0, 0.2]])
+        assert np.isfinite(sim.fit([[10.0, 0.2]]).transform([[10.0, 0.2]])).all()
+    frame = pd.DataFrame(
+        {"mass": [10.0, 12.0], "inertia": [0.2, 0.15], "drive_lag": [0.001, 0.0]}
+    )
+    out = CarLikeRobotSimulator(path=SHORT).fit(frame).transform(frame)
+    res = simulate(
+        frame["mass"],
+        frame["inertia"],
+        constants={"drive_lag": [0.001, 0.0]},
+        path=SHORT,
+    )
+    np.testing.assert_array_equal(res.features, out)
 
 
 @pytest.mark.parametrize(
@@ -440,8 +468,12 @@ def test_shared_lag_below_dt_is_named():
             r"constants\['tyre_friction'\] must be numbers",
         ),
         (
-            {"drive_lag": [0.001, 0.0]},
-            r"drive_lag must be 0 \(no lag\) or >= dt=0.01 s .* in row\(s\) \[0\]",
+            {"drive_lag": [-0.001, 0.0]},
+            r"drive_lag must be >= 0; negative values in row\(s\) \[0\]: \[-0.001\]",
+        ),
+        (
+            {"steer_lag": [0.001, np.nan]},
+            r"steer_lag contains non-finite values \(NaN or inf\) in row\(s\) \[1\]",
         ),
     ],
 )
@@ -473,3 +505,18 @@ def test_heading_noise_follows_each_robots_wheelbase():
     np.testing.assert_array_equal(res.features[1], alone.features[0])
     # One wheelbase: one float, as before.
     assert isinstance(simulate([10.0], [0.2], **kw).heading_noise_std, float)
+
+
+def test_the_controller_feeds_forward_its_own_nominal_drag():
+    # A robot's own drag is the plant's; the controller's drag feed-forward is
+    # the shared (nominal) coefficient it was written with.
+    own = simulate([10.0], [0.2], constants={"viscous_surge": [3.0]})
+    known = simulate([10.0], [0.2], params=RobotParams(viscous_surge=3.0))
+    assert not np.allclose(own.features, known.features, rtol=1e-3)
+    # The feed-forward lacks 1 N s/m of drag: the robot falls further behind.
+    assert (own.features[0, 1:4] > known.features[0, 1:4]).all()
+    # A per-robot value equal to the shared one changes nothing, to the bit.
+    same = simulate([10.0], [0.2], constants={"viscous_surge": [2.0]})
+    np.testing.assert_array_equal(same.features, simulate([10.0], [0.2]).features)
+    table = RobotTable(RobotParams(), 2, {"viscous_surge": np.array([1.0, 3.0])})
+    assert table.feedforward_surge.tolist() == [2.0, 2.0]

@@ -120,15 +120,16 @@ def test_paper_split_bad_kind():
 def test_ranges_draw_any_field():
     data = make_robot_dataset(
         12,
-        # A lag is 0 or at least the step dt = 0.01 s.
-        ranges={"cornering_front": (80.0, 120.0), "drive_lag": (0.01, 0.03)},
+        # A lag's range may start at 0, below the step dt = 0.01 s.
+        ranges={"cornering_front": (80.0, 120.0), "drive_lag": (0.0, 0.03)},
         random_state=0,
         simulator=SHORT,
     )
     assert data.target_names == ["mass", "inertia", "cornering_front", "drive_lag"]
     assert data.target.shape == (12, 4)
     assert data.target[:, 2].min() >= 80 and data.target[:, 2].max() <= 120
-    assert data.target[:, 3].min() >= 0.01 and data.target[:, 3].max() <= 0.03
+    assert data.target[:, 3].min() >= 0.0 and data.target[:, 3].max() <= 0.03
+    assert (data.target[:, 3] < 0.01).any()  # some lags shorter than dt
     assert "cornering_front in [80.0, 120.0]" in data.DESCR
     frame = pd.DataFrame(data.target, columns=data.target_names)
     np.testing.assert_array_equal(data.data, SHORT.transform(frame))
