@@ -38,8 +38,8 @@ identifier = RobotIdentifier(
     config=config,
     n_robots=1000,
     n_calibration=200,
-    n_validation=100,
-    n_refined=100,
+    n_validation=40,
+    n_refined=60,
     max_runs=5,
     random_state=0,
 ).fit()
