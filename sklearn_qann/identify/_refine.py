@@ -35,7 +35,7 @@ residuals' :math:`\chi^2` per degree of freedom, the model check: near 1
 when the model describes the robot, above it when it does not.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -392,15 +392,10 @@ def cramer_rao(config, log, values, *, noise=None, heading_noise=None):
     """
     run = closed_loop_run(config)
     track = track_log(log, run)
-    if noise is not None or heading_noise is not None:
-        track = LogTrack(
-            track.t,
-            track.pose,
-            track.index,
-            track.weight,
-            track.noise if noise is None else float(noise),
-            track.heading_noise if heading_noise is None else float(heading_noise),
-        )
+    if noise is not None:
+        track = replace(track, noise=float(noise))
+    if heading_noise is not None:
+        track = replace(track, heading_noise=float(heading_noise))
     names = [name for name, _ in config.ranges]
     problem = _Problem(run, names, [b for _, b in config.ranges], [track])
     theta = (np.array([values[n] for n in names]) - problem.low) / (
