@@ -102,6 +102,19 @@ def add_commands(sub):
         "logs", nargs="+", metavar="LOG", help="CSV, Parquet, bag, MCAP"
     )
     identify.add_argument("--topic", help="the bag topic holding the pose")
+    identify.add_argument(
+        "--time",
+        choices=["auto", "header", "receive"],
+        default="auto",
+        help="bags: time samples by header stamps or receive times (auto: the "
+        "stamps unless zero, coarse or out of order)",
+    )
+    identify.add_argument(
+        "--align",
+        action="store_true",
+        help="the logs are in another frame (map, motion capture): move each "
+        "onto the reference's start pose by a rigid transform",
+    )
     identify.add_argument("--confidence", type=_confidence, default=0.9)
     identify.add_argument(
         "--format", choices=["table", "csv", "json"], default="table", dest="fmt"
@@ -220,15 +233,19 @@ def _validation_text(identifier):
 def cmd_identify(args):
     from ._report import identify_logs, render
 
-    rows, warnings_ = identify_logs(
+    rows, warnings_, notes = identify_logs(
         args.identifier,
         args.logs,
         topic=args.topic,
+        time=args.time,
+        align=args.align,
         confidence=args.confidence,
         same_robot=args.same_robot,
         refine=args.refine,
         plot=args.plot,
     )
+    for note in notes:
+        print(f"sklearn-qann identify: note: {note}", file=sys.stderr)
     for message in warnings_:
         print(f"sklearn-qann identify: warning: {message}", file=sys.stderr)
     sys.stdout.write(render(rows, args.fmt))

@@ -25,12 +25,12 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
 from ..networks import CANNRegressor, QANNRegressor
-from ..robot import tracking_error_profile
+from ..robot import align_log, start_offset, tracking_error_profile
 from ._config import RobotConfig, config_to_toml
 from ._conformal import combined_scores, conformal_quantile
 from ._data import draw_robots, simulate_log_features, simulate_logs
 from ._noise import estimate_noise
-from ._refine import closed_loop_run, fit_logs, fit_summaries
+from ._refine import closed_loop_run, fit_logs, fit_summaries, reference_start
 
 __all__ = ["RobotIdentifier", "make_identifier"]
 
@@ -39,6 +39,9 @@ NETWORKS = {"CANN": CANNRegressor, "QANN": QANNRegressor}
 #: The share of in-model logs the model check may flag: its threshold is
 #: the split-conformal 99 % quantile of the calibration robots' statistic.
 CHECK_LEVEL = 0.99
+#: A log in the reference's frame starts this close to its start pose (m, deg).
+START_TOLERANCE_M = 0.05
+START_TOLERANCE_DEG = 5.0
 
 
 #: Hidden layers and L-BFGS iterations by default, per kind of features.
@@ -371,14 +374,18 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
     def _check_X(self, X):
         return validate_data(self, X, reset=False)
 
-    def identify(self, logs, *, refine=True, same_robot=False, confidence=0.9):
+    def identify(
+        self, logs, *, refine=True, same_robot=False, confidence=0.9, align=False
+    ):
         """Identify logged runs: the network, the refinement, the model check.
 
         Parameters
         ----------
         logs : DataFrame or list of DataFrame
-            Logged runs (:func:`~sklearn_qann.robot.read_log`), each starting
-            at the reference's start.
+            Logged runs (:func:`~sklearn_qann.robot.read_log`), in the
+            reference path's frame: each must start within
+            ``START_TOLERANCE_M`` m and ``START_TOLERANCE_DEG`` deg of the
+            reference's start pose, unless ``align``.
         refine : bool, default=True
             ``False``: the network's estimate and its split-conformal
             interval alone (no fit, no check; the interval is widened by the
@@ -388,6 +395,12 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
             The logs are runs of one robot: a combined result is appended,
             with ``refine`` one fit of all the logs with shared constants.
         confidence : float, default=0.9
+        align : bool, default=False
+            Logs in another frame (``map``, a motion-capture frame): move
+            each by the rigid transform that puts its first pose on the
+            reference's start (:func:`~sklearn_qann.robot.align_log`); the
+            refinement then also fits a small correction of that transform
+            (the first pose is as noisy as any), three more unknowns a log.
 
         Returns
         -------
@@ -398,8 +411,16 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
             ``chi2_dof`` (the check's statistic) and ``residual_mm`` (RMS
             position residual per coordinate), ``None`` without refinement;
             ``noise_mm`` and ``heading_noise_mrad`` (the log's own noise);
-            ``constants`` (every fitted constant) and ``fits`` (the
-            refinement's records, for :func:`plot_fit`).
+            ``constants`` (every fitted constant), ``fits`` (the
+            refinement's records, for :func:`plot_fit`) and ``alignment``
+            (``None``, or with ``align`` the rigid transform the log was
+            moved by: ``rotation`` rad and ``translation`` m).
+
+        Raises
+        ------
+        ValueError
+            A log that starts off the reference's start without ``align``
+            (the message names the offset).
 
         Examples
         --------
@@ -409,29 +430,61 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         confidence = _check_confidence(confidence)
         if hasattr(logs, "columns"):
             logs = [logs]
-        logs = list(logs)
+        logs = self._in_reference_frame(list(logs), align)
         noises = np.array([estimate_noise(log) for log in logs])
         start = self.predict(np.array([self.profile(log) for log in logs]))
         if not refine:
-            return self._network_results(logs, start, noises, same_robot, confidence)
-        run = closed_loop_run(self.config_)
-        results = [
-            self._refined_result(run, [log], p, noises[[i]], confidence)
-            for i, (log, p) in enumerate(zip(logs, start))
-        ]
-        if same_robot:
-            results.append(
-                self._refined_result(run, logs, start.mean(axis=0), noises, confidence)
-            )
+            results = self._network_results(logs, start, noises, same_robot, confidence)
+        else:
+            run = closed_loop_run(self.config_)
+            results = [
+                self._refined_result(run, [log], p, noises[[i]], confidence, align)
+                for i, (log, p) in enumerate(zip(logs, start))
+            ]
+            if same_robot:
+                results.append(
+                    self._refined_result(
+                        run, logs, start.mean(axis=0), noises, confidence, align
+                    )
+                )
+        for i, result in enumerate(results):
+            single = align and i < len(logs)
+            result.alignment = _alignment(logs[i], result.fits) if single else None
         return results
 
-    def _refined_result(self, run, logs, start, noises, confidence):
+    def _in_reference_frame(self, logs, align):
+        """The logs aligned onto the reference's start, or checked to be there."""
+        start = reference_start(self.config_)
+        if align:
+            return [align_log(log, start) for log in logs]
+        for k, log in enumerate(logs):
+            distance, angle = start_offset(log, start)
+            if distance > START_TOLERANCE_M or abs(angle) > np.deg2rad(
+                START_TOLERANCE_DEG
+            ):
+                which = (
+                    f"log {k} ({log.attrs.get('source', 'no file')}) "
+                    if len(logs) > 1
+                    else "the log "
+                )
+                frame = log.attrs.get("frame_id")
+                raise ValueError(
+                    f"{which}starts {distance:.3g} m and {np.rad2deg(angle):.3g} deg "
+                    f"from the reference's start pose (x={start[0]:.4g} m, "
+                    f"y={start[1]:.4g} m, heading={start[2]:.4g} rad)"
+                    + (f"; its frame is {frame!r}" if frame else "")
+                    + ": log the pose in the reference path's frame, or move the "
+                    "log onto the start with align=True (--align)."
+                )
+        return logs
+
+    def _refined_result(self, run, logs, start, noises, confidence, align=False):
         config = self.config_
-        fit = fit_logs(config, logs, start, joint=True, run=run)[0]
+        fit = fit_logs(config, logs, start, joint=True, run=run, frames=align)[0]
         if fit.chi2_dof > self.check_threshold_:
             # A misfit may be a local minimum: start again from the ranges' middle.
             middle = [0.5 * sum(dict(config.ranges)[t]) for t in config.targets]
-            other = fit_logs(config, logs, middle, joint=True, run=run)[0]
+            other = fit_logs(config, logs, middle, joint=True, run=run, frames=align)[0]
             fit = min(fit, other, key=lambda f: f.chi2_dof)
         names = [name for name, _ in config.ranges]
         index = [names.index(t) for t in config.targets]
@@ -644,3 +697,23 @@ def make_identifier(
         random_state=random_state,
         verbose=verbose,
     )
+
+
+def _alignment(log, fit):
+    """The whole rigid transform a log was moved by: the first pose's, then
+    the refinement's correction about the reference's start."""
+    coarse = log.attrs["aligned"]
+    rotation, (tx, ty) = coarse["rotation"], coarse["translation"]
+    if fit is None:
+        return {"rotation": rotation, "translation": (tx, ty)}
+    turn, dx, dy = fit.frames[0]
+    x0, y0 = float(log["x"].iloc[0]), float(log["y"].iloc[0])  # the start
+    c, s = np.cos(turn), np.sin(turn)
+    tx, ty = tx - x0, ty - y0
+    return {
+        "rotation": float(rotation + turn),
+        "translation": (
+            float(x0 + c * tx - s * ty + dx),
+            float(y0 + s * tx + c * ty + dy),
+        ),
+    }

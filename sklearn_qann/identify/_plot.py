@@ -11,12 +11,15 @@ def plot_fit(log, result, file, *, title=None):
     Parameters
     ----------
     log : DataFrame
-        The logged run.
+        The logged run (its ``attrs["source"]`` is the default title).
     result : Bunch
-        One log's result of :meth:`RobotIdentifier.identify` (refined).
+        One log's result of :meth:`RobotIdentifier.identify` (refined): its
+        poses are drawn as the fit saw them, in the reference's frame (moved,
+        for an aligned log).
     file : str or path-like
         The PNG to write.
     title : str or None, default=None
+        ``None``: the log's file, if it came from one.
 
     Returns
     -------
@@ -50,7 +53,10 @@ def plot_fit(log, result, file, *, title=None):
     fig, (ax_path, ax_res) = plt.subplots(
         1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [1, 1.4]}
     )
-    ax_path.plot(log["x"], log["y"], ".", ms=2, color="0.5", label="logged")
+    # The track's poses: the log within the run, in the reference's frame.
+    ax_path.plot(
+        track.pose[:, 0], track.pose[:, 1], ".", ms=2, color="0.5", label="logged"
+    )
     ax_path.plot(fitted[:, 0], fitted[:, 1], "-", lw=1.2, color="C0", label="fitted")
     ax_path.set_aspect("equal", adjustable="datalim")
     ax_path.set_xlabel("x (m)")
@@ -70,6 +76,7 @@ def plot_fit(log, result, file, *, title=None):
         f"fit {result.fit}: residual {result.residual_mm:.2f} mm RMS per coordinate, "
         f"noise {result.noise_mm:.2f} mm"
     )
+    title = log.attrs.get("source") if title is None else title
     if title:
         fig.suptitle(title)
     fig.tight_layout()

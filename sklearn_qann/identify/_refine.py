@@ -45,7 +45,7 @@ from threadpoolctl import threadpool_limits
 from ..robot import ClosedLoopRun
 from ._noise import estimate_noise
 
-__all__ = ["LogTrack", "closed_loop_run", "refine", "track_log"]
+__all__ = ["LogTrack", "closed_loop_run", "reference_start", "refine", "track_log"]
 
 #: Noise below which a log's estimate is not trusted as a weight (m, rad):
 #: the model's own interpolation and rounding error.
@@ -57,6 +57,10 @@ _PRIOR_PRECISION = 12.0
 _STEP = 1e-4
 #: A normalised residual given to a trial point whose robot loses the path.
 _LOST = 1e3
+#: The range of a log's frame correction about the reference's start (rad,
+#: m): its first pose's noise, with room.
+FRAME_ROTATION = 0.1
+FRAME_SHIFT = 0.1
 
 
 def closed_loop_run(config):
@@ -146,13 +150,26 @@ def track_log(log, run):
 
 
 class _Problem:
-    """The weighted residuals of one robot's constants against its logs."""
+    """The weighted residuals of one robot's constants against its logs.
 
-    def __init__(self, run, names, bounds, tracks):
+    With ``frames``, each log also has a small rigid transform about the
+    reference's start ``origin`` (rotation, then shift; three more unknowns
+    per log), for logs moved into the reference's frame by their first,
+    noisy pose (:func:`~sklearn_qann.robot.align_log`).
+    """
+
+    def __init__(self, run, names, bounds, tracks, frames=False, origin=(0.0, 0.0)):
         self.run = run
         self.names = tuple(names)
+        self.p = len(self.names)
+        frame_bounds = [(-FRAME_ROTATION, FRAME_ROTATION)] + 2 * [
+            (-FRAME_SHIFT, FRAME_SHIFT)
+        ]
+        bounds = list(bounds) + (frame_bounds * len(tracks) if frames else [])
         self.low, self.high = (np.array(b, dtype=float) for b in zip(*bounds))
         self.tracks = tracks
+        self.frames = frames
+        self.origin = np.asarray(origin, dtype=float)
 
     def values(self, theta):
         """Constants by name for points ``theta`` of shape (n, p)."""
@@ -162,7 +179,7 @@ class _Problem:
         }
 
     def simulate(self, theta):
-        """Grid poses of the points ``theta`` (n, p): (n, n_times, 3)."""
+        """Grid poses of the points ``theta`` (n, >= p): (n, n_times, 3)."""
         values = self.values(np.atleast_2d(theta))
         n = len(next(iter(values.values())))
         params = self.run.params
@@ -171,32 +188,66 @@ class _Problem:
         with np.errstate(all="ignore"):
             return self.run.poses(mass, inertia, values or None)
 
-    def residuals_of(self, poses):
+    def logged(self, k, theta):
+        """Log ``k``'s poses, moved by the points' transforms: (n, n_times, 3)."""
+        pose = self.tracks[k].pose[None]
+        if not self.frames:
+            return pose
+        at = self.p + 3 * k + np.arange(3)
+        rotation, dx, dy = (
+            (self.low[i] + theta[:, i] * (self.high[i] - self.low[i]))[:, None]
+            for i in at
+        )
+        x, y = pose[..., 0] - self.origin[0], pose[..., 1] - self.origin[1]
+        c, s = np.cos(rotation), np.sin(rotation)
+        return np.stack(
+            [
+                self.origin[0] + c * x - s * y + dx,
+                self.origin[1] + s * x + c * y + dy,
+                pose[..., 2] + rotation,
+            ],
+            axis=-1,
+        )
+
+    def residuals_of(self, poses, theta):
         """Weighted residuals (n_points, n_residuals) of grid poses."""
         parts = []
-        for track in self.tracks:
+        for k, track in enumerate(self.tracks):
             with np.errstate(all="ignore"):
-                diff = track.interpolate(poses) - track.pose[None]
+                diff = track.interpolate(poses) - self.logged(k, theta)
                 diff[..., 2] = np.remainder(diff[..., 2] + np.pi, 2 * np.pi) - np.pi
                 parts.append((diff / track.scale).reshape(len(poses), -1))
         r = np.concatenate(parts, axis=1)
         return np.where(np.isfinite(r), r, _LOST)
 
     def fun(self, theta):
-        return self.residuals_of(self.simulate(theta))[0]
+        theta = theta[None]
+        return self.residuals_of(self.simulate(theta), theta)[0]
 
     def jac(self, theta):
-        p = len(theta)
+        m = len(theta)
         up = np.minimum(theta + _STEP, 1.0)
         down = np.maximum(theta - _STEP, 0.0)
-        points = np.repeat(theta[None], 2 * p, axis=0)
-        points[np.arange(p), np.arange(p)] = up
-        points[p + np.arange(p), np.arange(p)] = down
-        r = self.residuals_of(self.simulate(points))
-        return ((r[:p] - r[p:]) / (up - down)[:, None]).T
+        points = np.repeat(theta[None], 2 * m, axis=0)
+        points[np.arange(m), np.arange(m)] = up
+        points[m + np.arange(m), np.arange(m)] = down
+        # The constants' points need simulations; a frame's only the centre's.
+        p = self.p
+        if m == p:
+            poses = self.simulate(points)
+        else:
+            sim = self.simulate(
+                np.concatenate([points[:p, :p], points[m : m + p, :p], theta[None, :p]])
+            )
+            centre = np.repeat(sim[-1:], m - p, axis=0)
+            poses = np.concatenate([sim[:p], centre, sim[p : 2 * p], centre])
+        r = self.residuals_of(poses, points)
+        return ((r[:m] - r[m:]) / (up - down)[:, None]).T
 
 
-def refine(run, logs, names, bounds, start, *, max_nfev=60):
+def refine(
+    run, logs, names, bounds, start, *, max_nfev=60, frames=False, origin=(0.0, 0.0)
+):
     """Fit constants to logged runs of one robot (closed-loop output error).
 
     Parameters
@@ -214,6 +265,12 @@ def refine(run, logs, names, bounds, start, *, max_nfev=60):
         Starting values (clipped into the ranges).
     max_nfev : int, default=60
         Function evaluations at most.
+    frames : bool, default=False
+        Also fit each log's small rigid transform about ``origin`` (logs
+        aligned by their first pose): rotation within
+        ``FRAME_ROTATION`` rad, shift within ``FRAME_SHIFT`` m.
+    origin : (float, float), default=(0.0, 0.0)
+        The reference's start position, the centre of those rotations.
 
     Returns
     -------
@@ -224,11 +281,19 @@ def refine(run, logs, names, bounds, start, *, max_nfev=60):
         freedom), ``residual`` (RMS position residual per log, m),
         ``fitted`` (the fitted poses at each log's times), ``theta`` (the
         unit-range point), ``jacobian`` (of the weighted residuals on the
-        unit range), ``nfev`` and ``n_residuals``.
+        unit range), ``nfev``, ``n_residuals``, ``tracks`` (the logs, moved
+        by their fitted transforms) and ``frames`` (per log ``(rotation,
+        dx, dy)``, zeros without ``frames``).
     """
-    problem = _Problem(run, names, bounds, logs)
+    problem = _Problem(run, names, bounds, logs, frames=frames, origin=origin)
     width = problem.high - problem.low
-    theta0 = np.clip((np.asarray(start, dtype=float) - problem.low) / width, 0, 1)
+    start = np.concatenate(
+        [
+            np.asarray(start, dtype=float),
+            0.5 * (problem.low + problem.high)[problem.p :],
+        ]
+    )
+    theta0 = np.clip((start - problem.low) / width, 0, 1)
     # One BLAS thread: the trust region's small SVDs run 15x faster so.
     with threadpool_limits(1):
         result = least_squares(
@@ -244,33 +309,43 @@ def refine(run, logs, names, bounds, start, *, max_nfev=60):
 
 
 def _summary(problem, theta, jac, r, nfev):
-    p = len(theta)
-    information = jac.T @ jac + _PRIOR_PRECISION * np.eye(p)
+    m, p = len(theta), problem.p
+    information = jac.T @ jac + _PRIOR_PRECISION * np.eye(m)
     width = problem.high - problem.low
-    covariance = np.linalg.inv(information) * np.outer(width, width)
+    covariance = (np.linalg.inv(information) * np.outer(width, width))[:p, :p]
     poses = problem.simulate(theta)
-    fitted, residual = [], []
-    for track in problem.tracks:
+    fitted, residual, tracks, frames = [], [], [], []
+    for k, track in enumerate(problem.tracks):
         at = track.interpolate(poses)[0]
+        track = replace(track, pose=problem.logged(k, theta[None])[0])
         fitted.append(at)
+        tracks.append(track)
         with np.errstate(all="ignore"):
             d = at[:, :2] - track.pose[:, :2]
             residual.append(float(np.sqrt(np.mean(d * d))))
+        at = p + 3 * k + np.arange(3)
+        frames.append(
+            tuple(float(v) for v in problem.low[at] + theta[at] * width[at])
+            if problem.frames
+            else (0.0, 0.0, 0.0)
+        )
     n = r.size
     return Bunch(
         constants={k: float(v[0]) for k, v in problem.values(theta[None]).items()},
         covariance=covariance,
-        chi2_dof=float(r @ r / max(n - p, 1)),
+        chi2_dof=float(r @ r / max(n - m, 1)),
         residual=residual,
         fitted=fitted,
         theta=theta,
         jacobian=jac,
         nfev=int(nfev),
         n_residuals=int(n),
+        tracks=tracks,
+        frames=frames,
     )
 
 
-def fit_logs(config, logs, start, *, joint=False, run=None):
+def fit_logs(config, logs, start, *, joint=False, run=None, frames=False):
     """Refine the config's constants on logs (each alone, or jointly).
 
     Parameters
@@ -287,12 +362,14 @@ def fit_logs(config, logs, start, *, joint=False, run=None):
         ``(n_targets,)``.
     run : ClosedLoopRun or None, default=None
         The config's run, if already built.
+    frames : bool, default=False
+        Also fit each log's frame correction (:func:`refine`): for logs
+        moved onto the reference's start by their first pose.
 
     Returns
     -------
     fits : list of Bunch
-        One per log (one in all with ``joint=True``): :func:`refine`'s,
-        plus ``tracks``.
+        One per log (one in all with ``joint=True``): :func:`refine`'s.
     """
     run = closed_loop_run(config) if run is None else run
     names = [name for name, _ in config.ranges]
@@ -301,13 +378,21 @@ def fit_logs(config, logs, start, *, joint=False, run=None):
     tracks = [track_log(log, run) for log in logs]
     groups = [tracks] if joint else [[t] for t in tracks]
     starts = np.atleast_2d(np.asarray(start, dtype=float))
+    origin = reference_start(config)[:2]
     fits = []
     for group, targets in zip(groups, starts):
         values = {**middle, **dict(zip(config.targets, targets))}
-        fit = refine(run, group, names, bounds, [values[n] for n in names])
-        fit.tracks = group
-        fits.append(fit)
+        start = [values[n] for n in names]
+        fits.append(
+            refine(run, group, names, bounds, start, frames=frames, origin=origin)
+        )
     return fits
+
+
+def reference_start(config):
+    """The reference's start pose ``(x, y, heading)`` (m, m, rad)."""
+    start = config.make_path().evaluate(np.zeros(1))
+    return tuple(float(start[k][0]) for k in ("X", "Y", "psi"))
 
 
 def fit_summaries(config, logs, start, n_jobs=None, progress=None):

@@ -46,6 +46,8 @@ def identify_logs(
     logs,
     *,
     topic=None,
+    time="auto",
+    align=False,
     confidence=0.9,
     same_robot=False,
     refine=True,
@@ -64,6 +66,11 @@ def identify_logs(
         Logged runs, read with :func:`~sklearn_qann.robot.read_log`.
     topic : str or None, default=None
         The bag topic (bags only).
+    time : {"auto", "header", "receive"}, default="auto"
+        The bags' clock (:func:`~sklearn_qann.robot.read_log`).
+    align : bool, default=False
+        Logs in another frame than the reference's: move each onto the
+        reference's start (:meth:`RobotIdentifier.identify`).
     confidence : float, default=0.9
     same_robot : bool, default=False
         The logs are runs of one robot: add a combined row (``file``
@@ -83,24 +90,38 @@ def identify_logs(
         ``"unchecked"``), ``residual_mm`` (RMS position residual of the fit,
         ``None`` unchecked) and ``noise_mm`` (the log's own position noise);
         ``ls_mass, ls_inertia`` from least squares on the logged commands
-        when a log has ``drive_force`` and ``steering``.
+        when a log has ``drive_force`` and ``steering``; for bags
+        ``frame_id``.
     warnings : list of str
         One line per log the model check flags, with what to try.
+    notes : list of str
+        One line per bag (its topic, frame and clock, and samples sorted or
+        dropped) and per aligned log (the transform).
     """
     identifier = load_identifier(identifier_file)
     config = identifier.config_
-    frames = [read_log(path, topic=topic) for path in logs]
+    frames = [read_log(path, topic=topic, time=time) for path in logs]
     names = [os.fspath(path) for path in logs]
     try:
         results = identifier.identify(
-            frames, refine=refine, same_robot=same_robot, confidence=confidence
+            frames,
+            refine=refine,
+            same_robot=same_robot,
+            confidence=confidence,
+            align=align,
         )
     except ValueError as exc:
         raise LogError(f"{names[0] if len(names) == 1 else 'logs'}: {exc}") from None
+    notes = [_log_note(name, frame) for name, frame in zip(names, frames)]
+    notes = [n for n in notes if n] + [
+        _alignment_note(name, result.alignment)
+        for name, result in zip(names, results)
+        if result.alignment is not None
+    ]
     if same_robot:
         names.append("combined")
     rows, messages = [], []
-    for name, result in zip(names, results):
+    for i, (name, result) in enumerate(zip(names, results)):
         row = {"file": name}
         row.update(
             _target_columns(identifier.targets_, result.estimate, result.interval)
@@ -110,6 +131,8 @@ def identify_logs(
             None if result.residual_mm is None else round(result.residual_mm, 4)
         )
         row["noise_mm"] = round(result.noise_mm, 4)
+        if i < len(frames) and "frame_id" in frames[i].attrs:
+            row["frame_id"] = frames[i].attrs["frame_id"]
         rows.append(row)
         if result.fit == "misfit":
             messages.append(_misfit_message(name, result, identifier.check_threshold_))
@@ -135,7 +158,29 @@ def identify_logs(
         for name, frame, result in zip(names, frames, results):
             stem = os.path.splitext(os.path.basename(name.rstrip("/")))[0]
             plot_fit(frame, result, os.path.join(plot, f"{stem}.png"), title=stem)
-    return rows, messages
+    return rows, messages, notes
+
+
+def _log_note(name, frame):
+    """What the reader chose for a bag: topic, frame, clock, fixes."""
+    info = frame.attrs
+    if "topic" not in info:
+        return None
+    fixes = "".join(f"; {note}" for note in info["notes"])
+    return (
+        f"{os.path.basename(name.rstrip('/'))}: topic {info['topic']} "
+        f"({info['msgtype']}) in frame {info['frame_id']!r}, timed by "
+        f"{info['time_reason']}{fixes}"
+    )
+
+
+def _alignment_note(name, alignment):
+    tx, ty = alignment["translation"]
+    return (
+        f"{os.path.basename(name.rstrip('/'))}: aligned onto the reference's "
+        f"start: rotated {np.rad2deg(alignment['rotation']):.4g} deg, then moved "
+        f"by ({tx:.4g}, {ty:.4g}) m"
+    )
 
 
 def _misfit_message(name, result, threshold):
@@ -145,8 +190,8 @@ def _misfit_message(name, result, threshold):
         f"of noise (chi-square per degree of freedom {result.chi2_dof:.3g} > "
         f"{threshold:.3g}): the model does not describe this robot, so its "
         "estimate and interval are not to be trusted. Try: wider [ranges] for "
-        "drive_lag, steer_lag or tyre_friction; a log in the reference's frame "
-        "(it must start on the reference's start pose); the [controller] gains "
+        "drive_lag, steer_lag or tyre_friction; the pose in the reference's frame "
+        "(or --align for a log in another); the [controller] gains "
         "the robot really ran; --plot to see where they part."
     )
 

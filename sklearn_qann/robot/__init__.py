@@ -8,6 +8,7 @@ profile of the tracking error is the feature vector of a robot.
 from ._controller import PDController
 from ._datasets import make_paper_splits, make_robot_dataset
 from ._features import feature_names
+from ._frames import align_log, start_offset
 from ._identification import identify_least_squares, least_squares_from_log
 from ._logs import LogError, read_log, write_log
 from ._params import RobotParams
@@ -28,6 +29,7 @@ __all__ = [
     "Path",
     "RobotParams",
     "SimulationResult",
+    "align_log",
     "default_path",
     "feature_names",
     "identify_least_squares",
@@ -38,6 +40,7 @@ __all__ = [
     "make_robot_dataset",
     "read_log",
     "simulate",
+    "start_offset",
     "tracking_error_profile",
     "write_log",
 ]

@@ -8,20 +8,20 @@ from 0 in error messages.
 
 Formats, by the path's suffix: CSV (``.csv``, ``#`` starts a comment line)
 and Parquet (``.parquet``, ``.pq``) tables with those columns; ROS 1 bags
-(``.bag``), ROS 2 bags (a directory with ``metadata.yaml``, sqlite3 or MCAP
-storage) and bare MCAP files (``.mcap``) of ``nav_msgs/msg/Odometry``,
-``geometry_msgs/msg/PoseStamped`` or
-``geometry_msgs/msg/PoseWithCovarianceStamped`` messages, read through
-``rosbags`` (``pip install "sklearn-qann[ros]"``).  Heading from the
-orientation quaternion:
+(``.bag``), ROS 2 bag folders (sqlite3 or MCAP storage, ``metadata.yaml``
+or not) and bare ``.db3`` and ``.mcap`` storage files of
+``nav_msgs/msg/Odometry``, ``geometry_msgs/msg/PoseStamped`` or
+``geometry_msgs/msg/PoseWithCovarianceStamped`` messages (:mod:`._bags`;
+``pip install "sklearn-qann[ros]"``).  Heading from the orientation
+quaternion:
 
 .. math::
 
     \psi = \operatorname{atan2}\bigl(2 (w z + x y),\;
     1 - 2 (y^2 + z^2)\bigr),
 
-unwrapped along the run.  Time is the header stamp in integer nanoseconds
-(the bag's receive time when every stamp is zero), :math:`t_j = (n_j -
+unwrapped along the run.  A bag's time is the header stamp or the receive
+time in integer nanoseconds (:mod:`._stamps` chooses), :math:`t_j = (n_j -
 n_0) / 10^9`, exact to the nanosecond.
 """
 
@@ -32,20 +32,29 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._bags import (
+    NEEDS_ROSBAGS,
+    POSE_TYPES,
+    BagError,
+    bag_suffix,
+    is_lfs_pointer,
+    read_bag_poses,
+)
+from ._stamps import TIME_OPTIONS, choose_times
+
 __all__ = ["LogError", "read_log", "write_log"]
 
 LOG_COLUMNS = ("t", "x", "y", "heading")
 COMMAND_COLUMNS = ("drive_force", "steering")
-# Where each supported message keeps its geometry_msgs/Pose.
-POSE_TYPES = {
-    "nav_msgs/msg/Odometry": lambda msg: msg.pose.pose,
-    "geometry_msgs/msg/PoseStamped": lambda msg: msg.pose,
-    "geometry_msgs/msg/PoseWithCovarianceStamped": lambda msg: msg.pose.pose,
-}
+#: A quaternion's norm may differ from 1 by this much (rounding in drivers).
+QUATERNION_TOLERANCE = 0.01
+#: A ground robot's roll and pitch stay within this (deg) ...
+MAX_TILT_DEG = 5.0
+#: ... and its z within this share of the path's length (or of 1 m).
+MAX_Z_SHARE = 0.1
 _TABLES = {".csv": "CSV", ".parquet": "Parquet", ".pq": "Parquet"}
-_ROS = (".bag", ".mcap")
-_FORMATS = "expected .csv, .parquet, .pq, .bag, .mcap (or a ROS 2 bag directory)"
-_NEEDS_ROSBAGS = 'ROS bags need the rosbags package: pip install "sklearn-qann[ros]"'
+_ROS = (".bag", ".mcap", ".db3")
+_FORMATS = "expected .csv, .parquet, .pq, .bag, .mcap, .db3 (or a ROS 2 bag folder)"
 
 
 class LogError(ValueError):
@@ -108,107 +117,145 @@ def _read_table(path, kind, source):
         return pd.read_parquet(path)
     except pd.errors.EmptyDataError:
         raise _fail(source, "empty file (no header, no data).") from None
-    except (ValueError, OSError, pd.errors.ParserError) as err:
-        raise _fail(source, f"not a readable {kind} file ({err}).") from None
-
-
-def _topic_list(topics):
-    return ", ".join(f"{n} ({i.msgtype})" for n, i in sorted(topics.items())) or "none"
-
-
-def _pick_topic(topics, topic, source):
-    supported = ", ".join(POSE_TYPES)
-    if topic is None:
-        poses = sorted(n for n, i in topics.items() if i.msgtype in POSE_TYPES)
-        if len(poses) == 1:
-            return poses[0]
-        problem = (
-            f"several pose topics: {_topic_list({n: topics[n] for n in poses})}; "
-            "pass topic= to pick one"
-            if poses
-            else f"no topic of a supported pose type ({supported}); its topics: "
-            f"{_topic_list(topics)}"
-        )
-    elif topic not in topics:
-        problem = f"topic {topic!r} not in the bag; its topics: {_topic_list(topics)}"
-    elif topics[topic].msgtype not in POSE_TYPES:
-        problem = (
-            f"topic {topic!r} has message type {topics[topic].msgtype}, not a "
-            f"supported pose type ({supported})"
-        )
-    else:
-        return topic
-    raise _fail(source, problem + ".")
-
-
-def _read_ros(path, topic, source):
-    try:
-        from rosbags.highlevel import AnyReader, AnyReaderError
-    except ImportError as err:
-        raise ImportError(_NEEDS_ROSBAGS) from err
-    from rosbags.rosbag1 import ReaderError as Reader1Error
-    from rosbags.rosbag2 import ReaderError as Reader2Error
-    from rosbags.typesys import Stores, get_typestore
-
-    # Corrupt files surface as any of these, from opening or from reading.
-    corrupt = (AnyReaderError, Reader1Error, Reader2Error, ValueError, EOFError)
-    rows = []  # (stamp ns, receive ns, x, y, qx, qy, qz, qw)
-    try:
-        store = get_typestore(Stores.ROS2_HUMBLE)  # for bags without definitions
-        with AnyReader([path], default_typestore=store) as reader:
-            topic = _pick_topic(reader.topics, topic, source)
-            connections = reader.topics[topic].connections
-            for conn, received, raw in reader.messages(connections=connections):
-                msg = reader.deserialize(raw, conn.msgtype)
-                p, q = POSE_TYPES[conn.msgtype](msg), msg.header.stamp
-                o = p.orientation
-                ns = int(q.sec) * 10**9 + int(q.nanosec)
-                rows.append(
-                    (ns, received, p.position.x, p.position.y, o.x, o.y, o.z, o.w)
-                )
-    except LogError:
+    except ImportError:
         raise
-    except corrupt as err:
-        raise _fail(source, f"not a readable ROS bag ({err}).") from None
-    if not rows:
-        raise _fail(source, f"topic {topic!r} has no messages.")
-    stamps = np.array([r[:2] for r in rows], dtype=np.int64)
-    ns = stamps[:, 1] if not stamps[:, 0].any() else stamps[:, 0]
-    x, y, qx, qy, qz, qw = np.array([r[2:] for r in rows], dtype=float).T
+    except Exception as err:  # whatever pandas or pyarrow make of a bad file
+        raise _fail(
+            source, f"not a readable {kind} file ({type(err).__name__}: {err})."
+        ) from None
+
+
+def _roll_pitch(q):
+    qx, qy, qz, qw = q.T
+    roll = np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
+    pitch = np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1.0, 1.0))
+    return roll, pitch
+
+
+def _check_poses(position, q, rows, where):
+    """A ground robot's planar poses with unit quaternions, or ``LogError``."""
+    norm = np.linalg.norm(q, axis=1)
+    bad = np.flatnonzero(~(np.abs(norm - 1.0) <= QUATERNION_TOLERANCE))
+    if bad.size:
+        j = bad[0]
+        what = "a zero" if norm[j] == 0 else f"a non-unit (norm {norm[j]:.6g})"
+        raise LogError(
+            f"{where}: message {int(rows[j])} has {what} orientation quaternion "
+            f"{tuple(float(v) for v in q[j])} ({bad.size} such message(s)); the "
+            "heading is undefined."
+        )
+    tilt = np.abs(np.column_stack(_roll_pitch(q / norm[:, None])))
+    j, axis = np.unravel_index(np.argmax(tilt), tilt.shape)
+    if tilt[j, axis] > np.deg2rad(MAX_TILT_DEG):
+        name = ("roll", "pitch")[axis]
+        raise LogError(
+            f"{where}: not a planar pose: {name} reaches {tilt[j, axis]:.3g} rad at "
+            f"message {int(rows[j])} (a ground robot's stays within "
+            f"{MAX_TILT_DEG:g} deg); is this the robot's pose on the ground plane?"
+        )
+    length = float(np.sum(np.hypot(*np.diff(position[:, :2], axis=0).T)))
+    z_span = float(np.ptp(position[:, 2]))
+    if z_span > MAX_Z_SHARE * max(length, 1.0):
+        raise LogError(
+            f"{where}: not a planar pose: z spans {z_span:.3g} m over a "
+            f"{length:.3g} m path (at most {MAX_Z_SHARE:g} of it, or of 1 m); "
+            "is this the robot's pose on the ground plane?"
+        )
+
+
+def _read_ros(path, topic, time, source):
+    try:
+        bag = read_bag_poses(path, topic)
+    except BagError as err:
+        raise _fail(source, err) from None
+    where = f"{source}: topic {bag.topic!r}"
+    values = np.column_stack([bag.position, bag.orientation])
+    try:
+        choice = choose_times(bag.header_ns, bag.receive_ns, values, time)
+    except ValueError as err:
+        raise _fail(where, err) from None
+    rows = choice.rows
+    frames = pd.Series(bag.frame_ids).iloc[rows].value_counts()
+    if len(frames) > 1:
+        counts = ", ".join(f"{name!r} ({n} messages)" for name, n in frames.items())
+        raise _fail(
+            where,
+            f"several frames on one topic: {counts}; two publishers? Log one "
+            "frame, or export each to its own file.",
+        )
+    position, q = bag.position[rows], bag.orientation[rows]
+    _check_poses(position, q, rows, where)
+    qx, qy, qz, qw = q.T
     heading = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    ns = choice.ns
     # Integer differences first: exact times, whatever the epoch.
-    return pd.DataFrame({"t": (ns - ns[0]) / 1e9, "x": x, "y": y, "heading": heading})
+    frame = pd.DataFrame(
+        {
+            "t": (ns - ns[0]) / 1e9,
+            "x": position[:, 0],
+            "y": position[:, 1],
+            "heading": heading,
+        }
+    )
+    info = {
+        "topic": bag.topic,
+        "msgtype": bag.msgtype,
+        "frame_id": frames.index[0],
+        "time": choice.clock,
+        "time_reason": choice.reason,
+        "notes": [*bag.notes, *choice.notes],
+    }
+    return frame, info
 
 
-def read_log(path, *, topic=None):
+def read_log(path, *, topic=None, time="auto"):
     """Read a robot's logged run (CSV, Parquet, ROS 1/2 bag or MCAP file).
 
     Parameters
     ----------
     path : str or path-like
-        A ``.csv``, ``.parquet``/``.pq``, ``.bag`` or ``.mcap`` file, or a
-        ROS 2 bag directory (with ``metadata.yaml``).
+        A ``.csv``, ``.parquet``/``.pq`` table, a ROS 1 ``.bag``, an MCAP
+        (``.mcap``) or sqlite3 (``.db3``) storage file, or a ROS 2 bag
+        folder (its ``metadata.yaml`` may be missing: the storage files in
+        it are read).
     topic : str, default=None
         ROS only: the pose topic to read; ``None`` picks the one topic of a
         supported type (``nav_msgs/msg/Odometry``,
         ``geometry_msgs/msg/PoseStamped``,
-        ``geometry_msgs/msg/PoseWithCovarianceStamped``).
+        ``geometry_msgs/msg/PoseWithCovarianceStamped``).  Only this topic's
+        messages are decoded: other topics may have definitions no reader
+        knows.
+    time : {"auto", "header", "receive"}, default="auto"
+        ROS only: time the samples by their header stamps or by the bag's
+        receive times.  ``"auto"`` takes the stamps unless they are zero,
+        coarse (more than 5 % repeat a time), jump back, or repeat with a
+        different pose, and then the receive times.  Either way samples are
+        sorted by the chosen time, exact duplicates dropped (with a note) and
+        conflicting ones refused.
 
     Returns
     -------
     log : DataFrame
         Columns ``t, x, y, heading`` (s, m, m, rad; ``t`` from 0, heading
         unwrapped), plus ``drive_force, steering`` when the table has them.
-        ``log.attrs["source"]`` is ``path`` as a string.
+        ``log.attrs``: ``"source"`` (``path`` as a string) and, for bags,
+        ``"topic"``, ``"msgtype"``, ``"frame_id"`` (the header's frame),
+        ``"time"`` (``"header"`` or ``"receive"``), ``"time_reason"`` (why)
+        and ``"notes"`` (list of str: samples sorted or dropped, a folder
+        read without its metadata).
 
     Raises
     ------
     LogError
-        Message ``"<path>: <problem>"``: missing, empty or unreadable file,
-        unknown suffix, missing columns, non-numeric or non-finite values,
-        times not strictly increasing (each naming the first bad row), and
-        for bags an unknown topic, an unsupported message type or a topic
-        with no messages.
+        Message ``"<path>: <problem>"`` (bags: ``"<path>: topic '<topic>':
+        <problem>"``), one line: a missing, empty, unreadable, truncated
+        (naming the tool that repairs it) or corrupt file, a Git LFS
+        pointer, an unknown suffix, missing columns, non-numeric or
+        non-finite values, times not strictly increasing (tables; each
+        naming the first bad row); for bags an unknown topic or message
+        type, no messages, no usable time, a zero or non-unit quaternion, a
+        pose that is not planar (roll or pitch beyond 5 deg, z spanning more
+        than a tenth of the path) or several frames on the topic.
     ImportError
         For a ROS bag when ``rosbags`` is not installed.
 
@@ -225,19 +272,37 @@ def read_log(path, *, topic=None):
     ...     back = read_log(Path(folder) / "run.csv")
     >>> back["t"].tolist(), back["heading"].round(3).tolist()
     ([0.0, 0.5, 1.0], [3.1, 3.183, 3.283])
+
+    A bag says where its poses are and which clock timed them:
+
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     write_log(log, Path(folder) / "run.mcap", frame_id="odom")
+    ...     bag = read_log(Path(folder) / "run.mcap")
+    >>> bag.attrs["frame_id"], bag.attrs["time"], bag.attrs["time_reason"]
+    ('odom', 'header', 'header stamps')
     """
+    if time not in TIME_OPTIONS:
+        raise ValueError(
+            f"time must be one of {', '.join(map(repr, TIME_OPTIONS))}; got {time!r}."
+        )
     source = os.fspath(path)
     path = Path(path)
-    suffix = path.suffix.lower()
+    suffix = bag_suffix(path)  # the suffix; .bag for an unfinished .bag.active
     if not path.exists():
         raise _fail(source, "no such file or directory.")
-    if path.is_dir() and not (path / "metadata.yaml").exists():
-        raise _fail(source, "a directory, but not a ROS 2 bag (no metadata.yaml).")
+    if path.is_file() and is_lfs_pointer(path):
+        raise _fail(
+            source,
+            "a Git LFS pointer, not the recording: fetch the file itself "
+            "(git lfs pull).",
+        )
+    info = {}
     if path.is_dir() or suffix in _ROS:
-        frame = _read_ros(path, topic, source)
+        frame, info = _read_ros(path, topic, time, source)
     elif suffix in _TABLES:
-        if topic is not None:
-            raise _fail(source, f"topic={topic!r} applies to ROS bags only.")
+        for name, value, default in (("topic", topic, None), ("time", time, "auto")):
+            if value != default:
+                raise _fail(source, f"{name}={value!r} applies to ROS bags only.")
         frame = _read_table(path, _TABLES[suffix], source)
     else:
         raise _fail(source, f"unknown log format {path.suffix!r}; {_FORMATS}.")
@@ -246,6 +311,7 @@ def read_log(path, *, topic=None):
     columns["heading"] = np.unwrap(columns["heading"])  # differentiable heading
     log = pd.DataFrame(columns)
     log.attrs["source"] = source
+    log.attrs.update(info)
     return log
 
 
@@ -286,7 +352,7 @@ def _write_ros(columns, path, ros1, topic, msgtype, frame_id):
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import Stores, get_typestore
     except ImportError as err:
-        raise ImportError(_NEEDS_ROSBAGS) from err
+        raise ImportError(NEEDS_ROSBAGS) from err
     store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     serialize = store.serialize_ros1 if ros1 else store.serialize_cdr
     ns = np.round(columns["t"] * 1e9).astype(np.int64).tolist()

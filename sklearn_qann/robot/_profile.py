@@ -426,7 +426,13 @@ def tracking_error_profile(
             source,
             f"the robot lost the path: at t={t[j]:.6g} s (row {j}) its position "
             f"error is {error:.6g} m, {error - max_tracking_error:.3g} m above "
-            f"max_tracking_error={max_tracking_error} m.",
+            f"max_tracking_error={max_tracking_error} m"
+            + (
+                "; a log that starts off the path may be in another frame "
+                "(align_log moves it onto the path's start)."
+                if j == 0
+                else "."
+            ),
         )
     if features == "rich":
         plan = WindowPlan(t, end, n_checkpoints, dt)

@@ -168,6 +168,75 @@ def test_csv_and_mcap_give_the_same_estimate(
         assert rows[0][key] == pytest.approx(rows[1][key], rel=1e-9, abs=0)
 
 
+def test_odom_and_map_frame_logs_give_the_same_estimate_with_align(
+    small_identifier_file, run_of_one_robot, tmp_path, capsys
+):
+    log = log_from_simulation(run_of_one_robot, 0, sample_rate=50.0)
+    angle, dx, dy = 1.0, 4.0, -2.0  # the map frame: rotated and offset
+    c, s = np.cos(angle), np.sin(angle)
+    in_map = log.assign(
+        x=c * log["x"] - s * log["y"] + dx,
+        y=s * log["x"] + c * log["y"] + dy,
+        heading=log["heading"] + angle,
+    )
+    write_log(log, tmp_path / "odom.mcap", frame_id="odom")
+    write_log(in_map, tmp_path / "map.mcap", frame_id="map")
+    status, _, err = run(
+        capsys, "identify", small_identifier_file, tmp_path / "map.mcap"
+    )
+    assert status == 2 and err.count("\n") == 1
+    assert re.search(
+        r"map\.mcap: the log starts 4\.47 m and 57\.\d deg from the reference's start "
+        r"pose .*; its frame is 'map': log the pose in the reference path's frame, or "
+        r"move the log onto the start with align=True \(--align\)\.",
+        err,
+    ), err
+    rows = {}
+    for name in ("odom", "map"):
+        status, out, err = run(
+            capsys,
+            "identify",
+            small_identifier_file,
+            tmp_path / f"{name}.mcap",
+            "--align",
+            "--format",
+            "json",
+        )
+        assert status == 0
+        rows[name] = json.loads(out)[0]
+        assert rows[name]["frame_id"] == name and rows[name]["fit"] == "ok"
+        assert re.search(
+            rf"note: {name}.mcap: topic /odom \(nav_msgs/msg/Odometry\) in frame "
+            rf"'{name}', timed by header stamps\n",
+            err,
+        ), err
+        assert re.search(
+            rf"note: {name}.mcap: aligned onto the reference's start: ", err
+        )
+    for key in ("mass", "mass_low", "mass_high", "inertia", "inertia_high"):
+        assert rows["map"][key] == pytest.approx(rows["odom"][key], rel=1e-6, abs=0)
+    assert re.search(r"rotated -57\.[23] deg", err)  # the map run, turned back
+
+
+def test_time_option_reaches_the_reader(
+    small_identifier_file, csv_log, tmp_path, capsys
+):
+    write_log(read_log(csv_log), tmp_path / "run.bag")
+    status, _, err = run(
+        capsys,
+        "identify",
+        small_identifier_file,
+        tmp_path / "run.bag",
+        "--time",
+        "receive",
+    )
+    assert status == 0 and "timed by receive times, as asked" in err
+    status, _, err = run(
+        capsys, "identify", small_identifier_file, csv_log, "--time", "header"
+    )
+    assert status == 2 and "run.csv: time='header' applies to ROS bags only." in err
+
+
 def test_a_robot_outside_the_model_is_a_misfit(small_identifier_file, tmp_path, capsys):
     heavy = simulate([35.0], [0.2], noise_std=0.001, random_state=0)
     write_log(log_from_simulation(heavy, 0, sample_rate=50.0), tmp_path / "heavy.csv")
@@ -248,7 +317,7 @@ def _bad_logs(folder, good):
         "short.csv": r"covers .* but the reference needs 11.6 s",
         "lost.csv": r"lost the path",
         "empty.csv": r"empty",
-        "corrupt.mcap": r"not a readable ROS bag",
+        "corrupt.mcap": r"a truncated MCAP file .*'mcap recover",
         "chat.bag": r"no topic of a supported pose type",
     }
 

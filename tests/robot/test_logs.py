@@ -12,7 +12,7 @@ from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from sklearn_qann.robot import LogError, _logs, read_log, write_log
+from sklearn_qann.robot import LogError, _bags, _logs, read_log, write_log
 from sklearn_qann.robot._logs import _pose_message
 
 POSE_TYPES = [
@@ -239,7 +239,8 @@ def test_file_errors(tmp_path, log):
     write_log(log, truncated)
     truncated.write_bytes(truncated.read_bytes()[:500])
     with pytest.raises(
-        LogError, match=starts_with(truncated, "not a readable ROS bag")
+        LogError,
+        match=starts_with(truncated, "a truncated MCAP file") + ".*'mcap recover cut",
     ):
         read_log(truncated)
     with pytest.raises(
@@ -332,9 +333,10 @@ def test_missing_rosbags_says_how_to_install(log, tmp_path, monkeypatch):
     write_log(log, tmp_path / "still.csv")  # tables need no rosbags
 
 
-def test_rosbags_is_imported_lazily():
+@pytest.mark.parametrize("module", [_logs, _bags])
+def test_rosbags_is_imported_lazily(module):
     # Only inside functions: importing sklearn_qann does not pay for rosbags.
-    tree = ast.parse(Path(_logs.__file__).read_text())
+    tree = ast.parse(Path(module.__file__).read_text())
     top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
     names = [a.name for n in top for a in n.names] + [
         n.module for n in top if isinstance(n, ast.ImportFrom)
@@ -346,3 +348,74 @@ def test_rosbags_is_imported_lazily():
         if isinstance(n, ast.ImportFrom) and n.module and n.module.startswith("rosbags")
     ]
     assert inner  # ... and it is used
+
+
+# -- corrupted files -----------------------------------------------------------
+def _corrupt(data, rng):
+    """``data`` with one random corruption: bytes flipped, a length field
+    set huge, a cut, bytes inserted or zeroed."""
+    data = bytearray(data)
+    kind = rng.integers(5)
+    at = int(rng.integers(len(data)))
+    if kind == 0:
+        for j in rng.integers(len(data), size=int(rng.integers(1, 9))):
+            data[j] ^= 1 << int(rng.integers(8))
+    elif kind == 1:  # a length field of 0xff...: gigabytes asked for
+        data[at : at + 8] = b"\xff" * int(rng.integers(2, 9))
+    elif kind == 2:
+        del data[at:]
+    elif kind == 3:
+        data[at:at] = rng.bytes(int(rng.integers(1, 64)))
+    else:
+        data[at : at + int(rng.integers(1, 256))] = bytes(256)[: len(data) - at]
+    return bytes(data)
+
+
+def _storage_files(log, folder):
+    """The log in every format read_log reads from one file."""
+    files = {}
+    for suffix in (".csv", ".parquet", ".bag", ".mcap"):
+        files[suffix] = folder / f"run{suffix}"
+        write_log(log, files[suffix])
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with Writer(folder / "sq", version=9, storage_plugin=StoragePlugin.SQLITE3) as w:
+        conn = w.add_connection("/odom", POSE_TYPES[0], typestore=store)
+        for k, (t, x, y) in enumerate(log[["t", "x", "y"]].to_numpy()):
+            ns = int(round(t * 1e9)) + 10**9
+            msg = _pose_message(store.types, POSE_TYPES[0], ns, x, y, 0.1, "odom", k)
+            w.write(conn, ns, store.serialize_cdr(msg, POSE_TYPES[0]))
+    files[".db3"] = folder / "sq" / "sq.db3"
+    return files
+
+
+def test_corrupted_logs_are_read_or_refused_with_a_log_error(log, tmp_path):
+    import tracemalloc
+
+    rng = np.random.default_rng(2026)
+    outcomes = {}
+    tracemalloc.start()
+    try:
+        for suffix, path in _storage_files(log, tmp_path).items():
+            data = path.read_bytes()
+            for case in range(60):
+                bad = tmp_path / f"bad{case}{suffix}"
+                bad.write_bytes(_corrupt(data, rng))
+                tracemalloc.reset_peak()
+                try:
+                    read_log(bad)
+                    outcome = "read"
+                except LogError as err:
+                    assert "\n" not in str(err) and str(err).startswith(f"{bad}: ")
+                    outcome = "refused"
+                except Exception as err:  # noqa: BLE001 - the failure under test
+                    pytest.fail(f"{bad.name}: {type(err).__name__}: {err}")
+                peak = tracemalloc.get_traced_memory()[1]
+                # Never more than a small multiple of the file: no length field
+                # is believed beyond the file's size.
+                assert peak < 32 * 2**20, (bad.name, peak)
+                outcomes[outcome] = outcomes.get(outcome, 0) + 1
+                bad.unlink()
+    finally:
+        tracemalloc.stop()
+    assert sum(outcomes.values()) == 300
+    assert outcomes.get("refused", 0) > 100  # the corruptions were noticed

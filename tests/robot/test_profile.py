@@ -209,6 +209,14 @@ def test_profile_errors_name_the_file(csv_log):
     ):
         tracking_error_profile(lost)
     tracking_error_profile(lost, max_tracking_error=2.0)  # a looser bound accepts it
+    elsewhere = log.assign(x=log["x"] + 3.0)  # the log of another frame
+    with pytest.raises(
+        LogError,
+        match=f"^{name}"
+        + r"the robot lost the path: at t=0 s \(row 0\) .*; a log that starts off the "
+        r"path may be in another frame \(align_log moves it onto the path's start\)\.$",
+    ):
+        tracking_error_profile(elsewhere)
 
 
 def test_profile_errors_without_a_file(clean):
