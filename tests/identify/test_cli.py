@@ -366,3 +366,32 @@ def test_bad_identifier_files(csv_log, tmp_path, capsys):
         assert err.count("\n") == 1
     status, _, err = run(capsys, "identify", fake, csv_log, "--confidence", "2")
     assert status == 2 and "--confidence: must be a number in (0, 1)" in err
+
+
+def test_corrupted_logs_through_the_cli_exit_0_or_2_with_one_line(
+    small_identifier_file, csv_log, tmp_path, capsys
+):
+    # The whole command, not only the reader: a corrupt log that reads may
+    # still fail later (its features, its fit); it must end the same way.
+    rng = np.random.default_rng(7)
+    log = read_log(csv_log)
+    sources = {}
+    for suffix in (".csv", ".parquet", ".bag", ".mcap"):
+        write_log(log, tmp_path / f"run{suffix}")
+        sources[suffix] = (tmp_path / f"run{suffix}").read_bytes()
+    outcomes = []
+    for case in range(48):
+        suffix = list(sources)[case % 4]
+        data = bytearray(sources[suffix])
+        for j in rng.integers(len(data), size=int(rng.integers(1, 6))):
+            data[j] = int(rng.integers(256))  # a byte anywhere, text or binary
+        bad = tmp_path / f"bad{case}{suffix}"
+        bad.write_bytes(bytes(data))
+        status, out, err = run(capsys, "identify", small_identifier_file, bad)
+        assert "Traceback" not in err, (bad.name, err)
+        if status == 2:
+            assert out == "" and err.count("\n") == 1 and bad.name in err, err
+        else:
+            assert status == 0 and out, (bad.name, err)
+        outcomes.append(status)
+    assert outcomes.count(2) >= 12 and outcomes.count(0) >= 4  # both ends seen
