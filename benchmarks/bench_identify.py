@@ -190,7 +190,7 @@ def main(argv=None):
 
     from sklearn_qann.identify import RobotConfig, config_to_toml, load_identifier
     from sklearn_qann.identify._config import NOMINAL_RANGES
-    from sklearn_qann.identify._data import draw_robots
+    from sklearn_qann.robot import draw_robots
 
     folder = Path(tempfile.mkdtemp(prefix="bench_identify_"))
     print(
@@ -232,7 +232,7 @@ def main(argv=None):
     identifier = load_identifier(files["default"])
     nominal = load_identifier(files["nominal"])
     config = identifier.config_.replace(noise_mm=1.0)
-    robots = draw_robots(config, n_test, SEED)
+    robots = draw_robots(config.ranges, n_test, SEED)
     truth = np.column_stack([robots["mass"], robots["inertia"]])
     logs = _logs(config, robots, SEED + 1, folder / "logs_1mm")
 

@@ -13,6 +13,8 @@ import os
 import sys
 import time
 
+from ..robot import FEATURE_KINDS
+
 COMMANDS = ("config", "reference", "train", "identify")
 
 
@@ -86,7 +88,7 @@ def add_commands(sub):
     )
     train.add_argument("--noise", type=_noise, help="log noise in mm (the config's)")
     train.add_argument(
-        "--features", choices=["paper", "rich"], help="features (the config's)"
+        "--features", choices=FEATURE_KINDS, help="features (the config's)"
     )
     train.add_argument("--seed", type=_seed, default=0, help="random seed (0)")
     train.add_argument("--force", action="store_true", help="replace --out")

@@ -15,8 +15,18 @@ from dataclasses import dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path as _FilePath
 
-from ..robot import Arc, FigureEight, LaneChange, Line, Path, PDController, RobotParams
-from ..robot._params import ZERO_ALLOWED
+from ..robot import (
+    FEATURE_KINDS,
+    ZERO_ALLOWED,
+    Arc,
+    FigureEight,
+    LaneChange,
+    Line,
+    Path,
+    PDController,
+    RobotParams,
+    param_descriptions,
+)
 
 try:  # Python >= 3.11
     import tomllib
@@ -59,7 +69,7 @@ ACTUATOR_RANGES = (
     ("tyre_friction", (0.5, 2.0)),
 )
 DEFAULT_RANGES = NOMINAL_RANGES + NUISANCE_RANGES + ACTUATOR_RANGES
-FEATURES = ("paper", "rich")
+FEATURES = FEATURE_KINDS
 
 _PATH_OPTIONS = ("speed", "transition", "speed_transition", "start")
 
@@ -452,23 +462,8 @@ def load_config(path):
 
 # ------------------------------------------------------------------ writing
 
-_ROBOT_UNITS = {
-    "mass": "kg",
-    "inertia": "kg m^2, yaw",
-    "lf": "m, centre of mass to front axle",
-    "lr": "m, centre of mass to rear axle",
-    "cornering_front": "N/rad, front axle",
-    "cornering_rear": "N/rad, rear axle",
-    "viscous_surge": "N s/m",
-    "viscous_sway": "N s/m",
-    "viscous_yaw": "N m s/rad",
-    "max_drive_force": "N, drive force limit",
-    "max_steer": "rad, steering limit",
-    "speed_eps": "m/s, slip-angle regularisation",
-    "drive_lag": "s, first-order lag of the drive force (0: none)",
-    "steer_lag": "s, first-order lag of the steering (0: none)",
-    "tyre_friction": "friction coefficient of the tyres (inf: linear tyres)",
-}
+# The robot's fields' comments: their units and descriptions.
+_ROBOT_UNITS = param_descriptions()
 _CONTROLLER_UNITS = {
     "kp_along": "N/m",
     "kd_along": "N s/m",

@@ -5,34 +5,7 @@ from sklearn.utils import check_random_state
 
 from ..robot import log_from_simulation, log_profiles, simulate
 
-__all__ = ["draw_robots", "simulate_log_features", "simulate_logs"]
-
-
-def draw_robots(config, n, random_state=None):
-    """Robots drawn uniformly in the config's ranges.
-
-    Parameters
-    ----------
-    config : RobotConfig
-    n : int
-        How many robots.
-    random_state : int, RandomState instance or None, default=None
-
-    Returns
-    -------
-    robots : dict of str to ndarray of shape (n,)
-        One entry per range, in the ranges' order.
-
-    Examples
-    --------
-    >>> from sklearn_qann.identify import RobotConfig
-    >>> from sklearn_qann.identify._data import draw_robots
-    >>> robots = draw_robots(RobotConfig(), 3, random_state=0)
-    >>> list(robots)[:3], bool(((robots["mass"] >= 5) & (robots["mass"] <= 20)).all())
-    (['mass', 'inertia', 'cornering_front'], True)
-    """
-    rng = check_random_state(random_state)
-    return {name: rng.uniform(low, high, n) for name, (low, high) in config.ranges}
+__all__ = ["simulate_log_features", "simulate_logs"]
 
 
 def simulate_log_features(
@@ -58,7 +31,7 @@ def simulate_log_features(
     ----------
     config : RobotConfig
     robots : dict of str to ndarray of shape (n,)
-        From :func:`draw_robots`: ``mass``, ``inertia`` and any other
+        From :func:`~sklearn_qann.robot.draw_robots`: ``mass``, ``inertia`` and any other
         :class:`~sklearn_qann.robot.RobotParams` field, per robot.
     noise_mm : float
         Position noise in mm (standard deviation of each coordinate).
@@ -131,7 +104,7 @@ def simulate_logs(config, robots, *, random_state=None):
     ----------
     config : RobotConfig
     robots : dict of str to ndarray of shape (n,)
-        From :func:`draw_robots`.
+        From :func:`~sklearn_qann.robot.draw_robots`.
     random_state : int or None, default=None
         Seeds the noise.
 
@@ -143,9 +116,10 @@ def simulate_logs(config, robots, *, random_state=None):
     Examples
     --------
     >>> from sklearn_qann.identify import RobotConfig
-    >>> from sklearn_qann.identify._data import draw_robots, simulate_logs
+    >>> from sklearn_qann.identify._data import simulate_logs
+    >>> from sklearn_qann.robot import draw_robots
     >>> config = RobotConfig()
-    >>> logs = simulate_logs(config, draw_robots(config, 2, 0), random_state=1)
+    >>> logs = simulate_logs(config, draw_robots(config.ranges, 2, 0), random_state=1)
     >>> len(logs), float(logs[0]["t"].iloc[1])
     (2, 0.02)
     """

@@ -25,10 +25,16 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
 from ..networks import CANNRegressor, QANNRegressor
-from ..robot import align_log, start_offset, tracking_error_profile
+from ..robot import (
+    FEATURE_KINDS,
+    align_log,
+    draw_robots,
+    start_offset,
+    tracking_error_profile,
+)
 from ._config import RobotConfig, config_to_toml
 from ._conformal import combined_scores, conformal_quantile
-from ._data import draw_robots, simulate_log_features, simulate_logs
+from ._data import simulate_log_features, simulate_logs
 from ._noise import estimate_noise
 from ._refine import closed_loop_run, fit_logs, fit_summaries, reference_start
 
@@ -170,7 +176,7 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         "config": [RobotConfig, None],
         "network": [StrOptions(set(NETWORKS))],
         "noise_mm": [Interval(Real, 0, None, closed="left"), None],
-        "features": [StrOptions({"paper", "rich"}), None],
+        "features": [StrOptions(set(FEATURE_KINDS)), None],
         "n_robots": [Interval(Integral, 10, None, closed="left")],
         "n_calibration": [Interval(Integral, 10, None, closed="left")],
         "n_validation": [Interval(Integral, 0, None, closed="left")],
@@ -269,7 +275,7 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
         data = {}
         try:
             for seed, (part, (n, draws)) in zip(seeds, sizes.items()):
-                robots = draw_robots(config, n, seed)
+                robots = draw_robots(config.ranges, n, seed)
                 bar.set_description(f"simulating {part} robots")
                 F = simulate_log_features(
                     config,
@@ -302,7 +308,7 @@ class RobotIdentifier(RegressorMixin, BaseEstimator):
 
     def _refined_robots(self, config, n, seed, part):
         """``n`` robots logged once and refined: truth, estimate, sd, chi2."""
-        robots = draw_robots(config, n, seed)
+        robots = draw_robots(config.ranges, n, seed)
         logs = simulate_logs(config, robots, random_state=seed + 1)
         start = self.predict(np.array([self.profile(log) for log in logs]))
         truth = np.column_stack([robots[t] for t in config.targets])

@@ -7,38 +7,19 @@ import os
 import numpy as np
 import pandas as pd
 
-from ..robot import LogError, least_squares_from_log, read_log
+from ..robot import (
+    LogError,
+    least_squares_from_log,
+    param_units,
+    read_log,
+    smoothing_window,
+)
 from ._persist import load_identifier
 
 __all__ = ["identify_logs", "render"]
 
 #: The unit of each constant an identifier may identify.
-UNITS = {
-    "mass": "kg",
-    "inertia": "kg m^2",
-    "lf": "m",
-    "lr": "m",
-    "cornering_front": "N/rad",
-    "cornering_rear": "N/rad",
-    "viscous_surge": "N s/m",
-    "viscous_sway": "N s/m",
-    "viscous_yaw": "N m s/rad",
-    "max_drive_force": "N",
-    "max_steer": "rad",
-    "speed_eps": "m/s",
-    "drive_lag": "s",
-    "steer_lag": "s",
-    "tyre_friction": "",
-}
-
-
-def _ls_window(noise_mm, sample_rate):
-    """Savitzky-Golay (window, order) for the log's noise and rate."""
-    if noise_mm == 0:
-        return 7, 6
-    seconds = 0.2 if noise_mm <= 0.3 else 0.4 if noise_mm <= 2.5 else 0.8
-    window = max(7, int(round(seconds * sample_rate)) // 2 * 2 + 1)
-    return window, 5
+UNITS = param_units()
 
 
 def identify_logs(
@@ -138,7 +119,7 @@ def identify_logs(
             messages.append(_misfit_message(name, result, identifier.check_threshold_))
     for row, frame in zip(rows, frames):
         if {"drive_force", "steering"} <= set(frame.columns):
-            window, order = _ls_window(config.noise_mm, config.sample_rate)
+            window, order = smoothing_window(config.noise_mm, config.sample_rate)
             try:
                 ls = least_squares_from_log(
                     frame, params=config.params, window_length=window, polyorder=order

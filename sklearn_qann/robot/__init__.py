@@ -6,18 +6,24 @@ profile of the tracking error is the feature vector of a robot.
 """
 
 from ._controller import PDController
-from ._datasets import make_paper_splits, make_robot_dataset
-from ._features import feature_names
+from ._datasets import draw_robots, make_paper_splits, make_robot_dataset
+from ._features import FEATURE_KINDS, feature_names
 from ._frames import align_log, start_offset
-from ._identification import identify_least_squares, least_squares_from_log
+from ._identification import (
+    identify_least_squares,
+    least_squares_from_log,
+    smoothing_window,
+)
 from ._logs import LogError, read_log, write_log
-from ._params import RobotParams
+from ._params import ZERO_ALLOWED, RobotParams, param_descriptions, param_units
 from ._poses import ClosedLoopRun
 from ._profile import log_from_simulation, log_profiles, tracking_error_profile
 from ._simulator import CarLikeRobotSimulator, SimulationResult, simulate
 from ._trajectories import Arc, FigureEight, LaneChange, Line, Path, default_path
 
 __all__ = [
+    "FEATURE_KINDS",
+    "ZERO_ALLOWED",
     "Arc",
     "CarLikeRobotSimulator",
     "ClosedLoopRun",
@@ -31,6 +37,7 @@ __all__ = [
     "SimulationResult",
     "align_log",
     "default_path",
+    "draw_robots",
     "feature_names",
     "identify_least_squares",
     "least_squares_from_log",
@@ -38,8 +45,11 @@ __all__ = [
     "log_profiles",
     "make_paper_splits",
     "make_robot_dataset",
+    "param_descriptions",
+    "param_units",
     "read_log",
     "simulate",
+    "smoothing_window",
     "start_offset",
     "tracking_error_profile",
     "write_log",

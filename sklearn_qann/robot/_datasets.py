@@ -9,7 +9,7 @@ from sklearn.utils import Bunch, check_random_state
 from ._params import FIELD_NAMES, ZERO_ALLOWED
 from ._simulator import PARAM_NAMES, CarLikeRobotSimulator
 
-__all__ = ["make_robot_dataset", "make_paper_splits"]
+__all__ = ["draw_robots", "make_robot_dataset", "make_paper_splits"]
 
 _DESCR = """Car-like robot identification data set
 --------------------------------------------------
@@ -73,6 +73,52 @@ def _check_ranges(mass_range, inertia_range, ranges):
         elif name in _DEFAULT_RANGES:
             out[name] = _DEFAULT_RANGES[name]
     return out
+
+
+def draw_robots(ranges, n, random_state=None):
+    """Robots whose constants are drawn uniformly, each in its range.
+
+    The one way the package draws robots from ranges: the identifier's
+    training robots and the study's.
+
+    Parameters
+    ----------
+    ranges : dict or sequence of (str, (float, float))
+        Each drawn :class:`RobotParams` field and its ``(low, high)``, in the
+        order they are drawn.
+    n : int
+        How many robots.
+    random_state : int, RandomState, Generator or None, default=None
+        A :class:`numpy.random.Generator` is used as it is; anything else
+        through :func:`sklearn.utils.check_random_state`.
+
+    Returns
+    -------
+    robots : dict of str to ndarray of shape (n,)
+        One entry per range, in the ranges' order.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn_qann.robot import draw_robots
+    >>> robots = draw_robots({"mass": (5.0, 20.0), "inertia": (0.1, 0.25)}, 3,
+    ...                      np.random.default_rng(0))
+    >>> list(robots), robots["mass"].shape, bool((robots["mass"] >= 5).all())
+    (['mass', 'inertia'], (3,), True)
+    """
+    if isinstance(random_state, np.random.Generator):
+        rng = random_state
+    else:
+        rng = check_random_state(random_state)
+    ranges = dict(ranges)
+    unknown = [name for name in ranges if name not in FIELD_NAMES]
+    if unknown:
+        raise ValueError(
+            f"ranges has unknown field(s) {unknown}; RobotParams fields are "
+            f"{list(FIELD_NAMES)}."
+        )
+    checked = {name: _check_range(f"ranges[{name!r}]", r, name) for name, r in ranges.items()}
+    return {name: rng.uniform(low, high, n) for name, (low, high) in checked.items()}
 
 
 def _draw_others(rng, n, ranges):

@@ -58,10 +58,11 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["FEATURES", "RICH_SIGNALS", "RICH_STATISTICS", "feature_names"]
+__all__ = ["FEATURE_KINDS", "RICH_SIGNALS", "RICH_STATISTICS", "feature_names"]
 
 #: The kinds of features: the paper's position RMSE, or the rich moments.
-FEATURES = ("paper", "rich")
+#: The kinds of features: the paper's 20 RMSE, or the rich 120.
+FEATURE_KINDS = ("paper", "rich")
 #: The rich features' signals (along-track, cross-track, heading error), in order.
 RICH_SIGNALS = ("along", "cross", "heading")
 #: The rich features' statistics per signal and window, in order.
@@ -70,7 +71,7 @@ RICH_STATISTICS = ("mean", "rms")
 
 def check_features(features):
     """``features`` if it is ``"paper"`` or ``"rich"``, else a ValueError."""
-    if not (isinstance(features, str) and features in FEATURES):
+    if not (isinstance(features, str) and features in FEATURE_KINDS):
         raise ValueError(f"features must be 'paper' or 'rich', got {features!r}.")
     return features
 

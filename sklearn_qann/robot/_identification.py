@@ -65,9 +65,43 @@ from sklearn.utils import Bunch
 from ._dynamics import body_forces
 from ._params import RobotParams
 
-__all__ = ["identify_least_squares", "least_squares_from_log"]
+__all__ = ["identify_least_squares", "least_squares_from_log", "smoothing_window"]
 
 FORCES = ("true", "commands")
+
+
+def smoothing_window(noise_mm, sample_rate):
+    """The Savitzky-Golay ``(window_length, polyorder)`` for a log's noise.
+
+    The one rule of the package (docs/robot.md): exact derivatives (a
+    window of 7, order 6) without noise; otherwise order 5 over 0.2 s up to
+    0.3 mm of noise, 0.4 s up to 2.5 mm and 0.8 s beyond, the window an odd
+    number of samples, at least 7.
+
+    Parameters
+    ----------
+    noise_mm : float
+        The position noise (mm).
+    sample_rate : float
+        Samples per second of the log (``1 / dt`` for a simulation).
+
+    Returns
+    -------
+    window_length, polyorder : int
+
+    Examples
+    --------
+    >>> from sklearn_qann.robot import smoothing_window
+    >>> smoothing_window(0.0, 100.0), smoothing_window(1.0, 100.0)
+    ((7, 6), (41, 5))
+    >>> smoothing_window(1.0, 50.0)
+    (21, 5)
+    """
+    if noise_mm == 0:
+        return 7, 6
+    seconds = 0.2 if noise_mm <= 0.3 else 0.4 if noise_mm <= 2.5 else 0.8
+    window = max(7, int(round(seconds * sample_rate)) // 2 * 2 + 1)
+    return window, 5
 LOG_COLUMNS = ("t", "x", "y", "heading", "drive_force", "steering")
 
 

@@ -8,12 +8,12 @@ constants from it, so that a robot's arithmetic is the same in any batch.
 """
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from numbers import Real
 
 import numpy as np
 
-__all__ = ["RobotParams"]
+__all__ = ["ZERO_ALLOWED", "RobotParams", "param_descriptions", "param_units"]
 
 #: Fields that may be zero: no viscous term, no actuator lag.  Every other
 #: field must be > 0.
@@ -23,6 +23,11 @@ ZERO_ALLOWED = frozenset(
 #: Fields that may be infinite: ``tyre_friction = inf`` is "no friction
 #: limit", the linear tyre.
 INF_ALLOWED = frozenset({"tyre_friction"})
+
+
+def _field(default, unit, description):
+    """A field with its unit and a short description as metadata."""
+    return field(default=default, metadata={"unit": unit, "description": description})
 
 
 def field_bound(name):
@@ -97,21 +102,21 @@ class RobotParams:
     (inf, 0.8)
     """
 
-    mass: float = 12.5
-    inertia: float = 0.175
-    lf: float = 0.2
-    lr: float = 0.2
-    cornering_front: float = 100.0
-    cornering_rear: float = 100.0
-    viscous_surge: float = 2.0
-    viscous_sway: float = 5.0
-    viscous_yaw: float = 0.05
-    max_drive_force: float = 80.0
-    max_steer: float = 0.6
-    speed_eps: float = 0.05
-    drive_lag: float = 0.0
-    steer_lag: float = 0.0
-    tyre_friction: float = math.inf
+    mass: float = _field(12.5, "kg", "")
+    inertia: float = _field(0.175, "kg m^2", "yaw")
+    lf: float = _field(0.2, "m", "centre of mass to front axle")
+    lr: float = _field(0.2, "m", "centre of mass to rear axle")
+    cornering_front: float = _field(100.0, "N/rad", "front axle")
+    cornering_rear: float = _field(100.0, "N/rad", "rear axle")
+    viscous_surge: float = _field(2.0, "N s/m", "")
+    viscous_sway: float = _field(5.0, "N s/m", "")
+    viscous_yaw: float = _field(0.05, "N m s/rad", "")
+    max_drive_force: float = _field(80.0, "N", "drive force limit")
+    max_steer: float = _field(0.6, "rad", "steering limit")
+    speed_eps: float = _field(0.05, "m/s", "slip-angle regularisation")
+    drive_lag: float = _field(0.0, "s", "first-order lag of the drive force (0: none)")
+    steer_lag: float = _field(0.0, "s", "first-order lag of the steering (0: none)")
+    tyre_friction: float = _field(math.inf, "", "friction coefficient of the tyres (inf: linear tyres)")
 
     def __post_init__(self):
         for f in fields(self):
@@ -159,6 +164,45 @@ class RobotParams:
 
 #: The field names, in their order (also the order of per-robot columns).
 FIELD_NAMES = tuple(f.name for f in fields(RobotParams))
+
+
+def param_units():
+    """Each :class:`RobotParams` field's unit (``""``: dimensionless).
+
+    Returns
+    -------
+    units : dict of str to str
+        In the fields' order.
+
+    Examples
+    --------
+    >>> from sklearn_qann.robot import param_units
+    >>> units = param_units()
+    >>> units["mass"], units["inertia"], units["tyre_friction"]
+    ('kg', 'kg m^2', '')
+    """
+    return {f.name: f.metadata["unit"] for f in fields(RobotParams)}
+
+
+def param_descriptions():
+    """Each :class:`RobotParams` field's unit and description, as one text.
+
+    Returns
+    -------
+    descriptions : dict of str to str
+        ``"kg m^2, yaw"``; the unit alone where there is no description,
+        the description alone where there is no unit.
+
+    Examples
+    --------
+    >>> from sklearn_qann.robot import param_descriptions
+    >>> param_descriptions()["inertia"], param_descriptions()["mass"]
+    ('kg m^2, yaw', 'kg')
+    """
+    return {
+        f.name: ", ".join(v for v in (f.metadata["unit"], f.metadata["description"]) if v)
+        for f in fields(RobotParams)
+    }
 
 
 class RobotTable:

@@ -68,7 +68,7 @@ from ._batch import (  # noqa: F401 - the helpers' historical home is here
 from ._closed_loop import closed_loop, loop_constants
 from ._controller import PDController
 from ._dynamics import N_STATE, N_STATE_LAGGED, actuator_output, body_forces, plant_rhs
-from ._features import FEATURES, WindowPlan, feature_names
+from ._features import FEATURE_KINDS, WindowPlan, feature_names
 from ._integrate import rk4_batch
 from ._params import RobotParams, RobotTable
 from ._trajectories import Path, default_path
@@ -739,7 +739,7 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
         "max_tracking_error": [Interval(Real, 0, None, closed="neither")],
         "chunk_size": [Interval(Integral, 1, None, closed="left"), None],
         "n_jobs": [Integral, None],
-        "features": [StrOptions(set(FEATURES))],
+        "features": [StrOptions(set(FEATURE_KINDS))],
     }
 
     def __init__(

@@ -60,7 +60,8 @@ def test_single_run_intervals_equal_mapies(small_identifier):
     from mapie.regression import SplitConformalRegressor
     from sklearn.base import BaseEstimator, RegressorMixin
 
-    from sklearn_qann.identify._data import draw_robots, simulate_log_features
+    from sklearn_qann.identify._data import simulate_log_features
+    from sklearn_qann.robot import draw_robots
 
     ident = small_identifier
 
@@ -76,7 +77,7 @@ def test_single_run_intervals_equal_mapies(small_identifier):
             return ident.network_.predict(X)[:, self.j]
 
     config = ident.config_
-    robots = draw_robots(config, 120, random_state=5)
+    robots = draw_robots(config.ranges, 120, random_state=5)
     F = simulate_log_features(config, robots, noise_mm=1.0, random_state=6)[0]
     Y = np.column_stack(list(robots.values()))
     # The identifier's own calibration on these robots...

@@ -15,10 +15,10 @@ import pytest
 
 from sklearn_qann.identify import RobotConfig, load_identifier
 from sklearn_qann.identify._config import NOMINAL_RANGES
-from sklearn_qann.identify._data import draw_robots, simulate_logs
+from sklearn_qann.identify._data import simulate_logs
 from sklearn_qann.identify._noise import estimate_noise
 from sklearn_qann.identify._refine import cramer_rao
-from sklearn_qann.robot import log_from_simulation, simulate
+from sklearn_qann.robot import draw_robots, log_from_simulation, simulate
 
 N_ROBOTS = 120
 
@@ -29,7 +29,7 @@ def identifier(default_identifier_file):
 
 
 def _identify(identifier, config, n, seed, confidence=0.9):
-    robots = draw_robots(config, n, seed)
+    robots = draw_robots(config.ranges, n, seed)
     logs = simulate_logs(config, robots, random_state=seed + 1)
     truth = np.column_stack([robots[t] for t in config.targets])
     return truth, logs, identifier.identify(logs, confidence=confidence)
@@ -91,7 +91,7 @@ def test_the_refinement_reaches_the_cramer_rao_bound(identifier, in_model):
     truth, logs, results = in_model
     config = identifier.config_
     names = [n for n, _ in config.ranges]
-    robots = draw_robots(config, N_ROBOTS, 31)
+    robots = draw_robots(config.ranges, N_ROBOTS, 31)
     variance = []
     for i in range(0, N_ROBOTS, 6):  # 20 robots: the bound varies slowly
         values = {n: robots[n][i] for n in names}
