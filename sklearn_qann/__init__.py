@@ -8,7 +8,14 @@ Mobile Car-Like Robots", *Mathematics* 13, 2856.
 import sys as _sys
 
 from . import identify, networks, robot, search, study
-from .networks import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor, activations
+from ._utils import __version__
+from .networks import (
+    PAPER_LEARNING_RATES,
+    CANNRegressor,
+    QANNRegressor,
+    TrainHistory,
+    activations,
+)
 from .robot import (
     CarLikeRobotSimulator,
     identify_least_squares,
@@ -32,7 +39,6 @@ from .study import make_identification_pipeline, run_study
 _sys.modules[f"{__name__}.activations"] = activations
 _sys.modules[f"{__name__}.pso"] = pso
 
-__version__ = "0.1.0.dev0"
 
 __all__ = [
     "CANNRegressor",
@@ -44,6 +50,7 @@ __all__ = [
     "PSOSearchCV",
     "QANNRegressor",
     "Real",
+    "TrainHistory",
     "activations",
     "identify",
     "identify_least_squares",

@@ -11,6 +11,8 @@ import sklearn_qann
 
 PACKAGE = Path(sklearn_qann.__file__).parent
 WINGS = ("networks", "search", "robot")
+#: Top-level modules every part may use: they import nothing from the package.
+SHARED = ("sklearn_qann._cli", "sklearn_qann._utils")
 
 
 def imported_modules(path):
@@ -39,6 +41,8 @@ def test_wings_never_import_each_other(wing):
     assert files
     for path in files:
         for module in imported_modules(path):
+            if module in SHARED:
+                continue
             assert module.startswith(f"sklearn_qann.{wing}"), (
                 f"{path.relative_to(PACKAGE)} imports {module}"
             )
@@ -117,3 +121,80 @@ def test_tests_mirror_the_package():
     tests = Path(__file__).parent
     for part in (*WINGS, "identify", "study"):
         assert list((tests / part).glob("test_*.py")), part
+
+
+# -- the import graph -----------------------------------------------------------
+PARTS = (*WINGS, "identify", "study")
+
+
+def module_name(path):
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(p): p for p in PACKAGE.rglob("*.py")}
+
+
+def import_edges(path):
+    """The package modules a file imports, at any depth of its code; ``from
+    package import module`` counts as importing that module."""
+    me = module_name(path)
+    package = me if path.name == "__init__.py" else me.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module
+            for alias in node.names:
+                sub = f"{module}.{alias.name}"
+                out.add(sub if sub in MODULES else module)
+    return {m for m in out if m in MODULES and m != me}
+
+
+def test_no_import_circle():
+    # Function-level imports count: they are how a circle hides.
+    graph = {m: import_edges(p) for m, p in MODULES.items()}
+    state = {}
+
+    def visit(module, trail):
+        state[module] = "open"
+        for other in sorted(graph[module]):
+            if state.get(other) == "open":
+                cycle = trail[trail.index(other) :] + [other]
+                pytest.fail("import circle: " + " -> ".join(cycle))
+            if other not in state:
+                visit(other, trail + [other])
+        state[module] = "done"
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [module])
+
+
+@pytest.mark.parametrize("part", PARTS)
+def test_parts_use_each_others_public_faces_only(part):
+    # Another part's name comes from its package (its __init__) or a public
+    # module of it; never from a private module, and never from the top of
+    # the package (an import running back up).
+    files = sorted((PACKAGE / part).rglob("*.py"))
+    for path in files:
+        for module in import_edges(path):
+            assert module != "sklearn_qann", (
+                f"{path.relative_to(PACKAGE)} imports sklearn_qann"
+            )
+            if module.startswith(f"sklearn_qann.{part}") or module in SHARED:
+                continue
+            leaf = module.rsplit(".", 1)[-1]
+            assert module.count(".") == 1 or not leaf.startswith("_"), (
+                f"{path.relative_to(PACKAGE)} imports the private {module}"
+            )
+
+
+@pytest.mark.parametrize("module", SHARED)
+def test_shared_modules_import_nothing_of_the_package(module):
+    assert not import_edges(MODULES[module])

@@ -7,53 +7,36 @@ names the file and the problem, before anything is written.
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import sys
 import time
 
+from .._cli import CommandError, typed
 from ..robot import FEATURE_KINDS
 
-COMMANDS = ("config", "reference", "train", "identify")
+__all__ = ["CLI_COMMANDS", "add_cli_commands", "run_cli_command"]
+
+#: The robot's commands of ``sklearn-qann``.
+CLI_COMMANDS = ("config", "reference", "train", "identify")
 
 
-class OneLineParser(argparse.ArgumentParser):
-    """argparse with its ``prog: error: ...`` line and status 2, no usage."""
-
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-class CommandError(Exception):
-    """A problem with the user's input: one line, exit status 2."""
-
-
-def _typed(convert, ok, requirement):
-    """An argparse type: ``convert`` the text, then require ``ok(value)``."""
-
-    def parse(text):
-        try:
-            value = convert(text)
-        except ValueError:
-            value = None
-        if value is None or not ok(value):
-            raise argparse.ArgumentTypeError(f"{requirement}, got {text!r}")
-        return value
-
-    return parse
-
-
-_robots = _typed(int, lambda v: v >= 10, "must be an integer >= 10")
-_seed = _typed(int, lambda v: v >= 0, "must be an integer >= 0")
-_noise = _typed(
+_robots = typed(int, lambda v: v >= 10, "must be an integer >= 10")
+_seed = typed(int, lambda v: v >= 0, "must be an integer >= 0")
+_noise = typed(
     float, lambda v: math.isfinite(v) and v >= 0, "must be finite and >= 0 mm"
 )
-_confidence = _typed(float, lambda v: 0 < v < 1, "must be a number in (0, 1)")
+_confidence = typed(float, lambda v: 0 < v < 1, "must be a number in (0, 1)")
 
 
-def add_commands(sub):
-    """Add the robot's commands to an argparse subparsers object."""
+def add_cli_commands(sub):
+    """Add the robot's commands to an argparse subparsers object.
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+        From ``parser.add_subparsers(...)`` of the package's parser.
+    """
     config = sub.add_parser(
         "config",
         help="write the default robot description (TOML, commented)",
@@ -150,10 +133,9 @@ def _check_out(path, force):
 
 
 def _write_text(path, text):
-    tmp = f"{path}.{os.getpid()}.tmp"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    from .._utils import atomic_write
+
+    atomic_write(path, lambda f: f.write(text), binary=False)
 
 
 def _config(args):
@@ -261,8 +243,21 @@ HANDLERS = {
 }
 
 
-def run_command(args, parser):
-    """Run a parsed robot command; input errors exit 2 with one line."""
+def run_cli_command(args, parser):
+    """Run a parsed robot command; input errors exit 2 with one line.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed by a parser that :func:`add_cli_commands` extended.
+    parser : argparse.ArgumentParser
+        Its ``exit`` reports the error.
+
+    Returns
+    -------
+    status : int
+        0 (errors exit through ``parser``).
+    """
     from ..robot import LogError
     from ._config import ConfigError
     from ._persist import IdentifierFileError

@@ -26,8 +26,8 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils.validation import check_is_fitted
 
-from ..networks import CANNRegressor, QANNRegressor
-from ..networks._solvers import TrainHistory
+from .._utils import __version__, atomic_write
+from ..networks import CANNRegressor, QANNRegressor, TrainHistory
 from ._config import RobotConfig, config_from_dict, config_to_toml
 from ._identifier import RobotIdentifier
 
@@ -85,8 +85,6 @@ def _versions():
     import numpy
     import scipy
     import sklearn
-
-    from .. import __version__
 
     return {
         "sklearn_qann": __version__,
@@ -344,17 +342,8 @@ def _write(obj, file):
     header = {"format": FORMAT, "version": VERSION, "versions": _versions()}
     entries = {TREE: _json_entry(tree), HEADER: _json_entry(header)}
     entries.update(encode.arrays)
-    file = os.fspath(file)
-    tmp = f"{file}.{os.getpid()}.tmp"
-    try:
-        with open(tmp, "wb") as f:  # a file object: savez adds no ".npz"
-            np.savez(f, **entries)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, file)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    # A file object: savez adds no ".npz".
+    atomic_write(file, lambda f: np.savez(f, **entries))
 
 
 def _read_json(entries, key):

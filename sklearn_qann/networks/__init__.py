@@ -7,5 +7,12 @@ module. Nothing here imports the search or the robot.
 
 from . import activations
 from ._regressors import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor
+from ._solvers import TrainHistory
 
-__all__ = ["CANNRegressor", "PAPER_LEARNING_RATES", "QANNRegressor", "activations"]
+__all__ = [
+    "CANNRegressor",
+    "PAPER_LEARNING_RATES",
+    "QANNRegressor",
+    "TrainHistory",
+    "activations",
+]

@@ -117,7 +117,9 @@ def draw_robots(ranges, n, random_state=None):
             f"ranges has unknown field(s) {unknown}; RobotParams fields are "
             f"{list(FIELD_NAMES)}."
         )
-    checked = {name: _check_range(f"ranges[{name!r}]", r, name) for name, r in ranges.items()}
+    checked = {
+        name: _check_range(f"ranges[{name!r}]", r, name) for name, r in ranges.items()
+    }
     return {name: rng.uniform(low, high, n) for name, (low, high) in checked.items()}
 
 

@@ -102,6 +102,8 @@ def smoothing_window(noise_mm, sample_rate):
     seconds = 0.2 if noise_mm <= 0.3 else 0.4 if noise_mm <= 2.5 else 0.8
     window = max(7, int(round(seconds * sample_rate)) // 2 * 2 + 1)
     return window, 5
+
+
 LOG_COLUMNS = ("t", "x", "y", "heading", "drive_force", "steering")
 
 

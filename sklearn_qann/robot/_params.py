@@ -116,7 +116,9 @@ class RobotParams:
     speed_eps: float = _field(0.05, "m/s", "slip-angle regularisation")
     drive_lag: float = _field(0.0, "s", "first-order lag of the drive force (0: none)")
     steer_lag: float = _field(0.0, "s", "first-order lag of the steering (0: none)")
-    tyre_friction: float = _field(math.inf, "", "friction coefficient of the tyres (inf: linear tyres)")
+    tyre_friction: float = _field(
+        math.inf, "", "friction coefficient of the tyres (inf: linear tyres)"
+    )
 
     def __post_init__(self):
         for f in fields(self):
@@ -200,7 +202,9 @@ def param_descriptions():
     ('kg m^2, yaw', 'kg')
     """
     return {
-        f.name: ", ".join(v for v in (f.metadata["unit"], f.metadata["description"]) if v)
+        f.name: ", ".join(
+            v for v in (f.metadata["unit"], f.metadata["description"]) if v
+        )
         for f in fields(RobotParams)
     }
 

@@ -36,12 +36,12 @@ import io
 import json
 import math
 import os
-import tempfile
 import zipfile
 
 import joblib
 import numpy as np
 
+from .._utils import __version__, atomic_write
 from ._param_space import Categorical
 
 #: The version of the checkpoint's layout. Version 1 was a pickle.
@@ -436,15 +436,6 @@ class _Decoder:
         return dtype.type(item)
 
 
-def _version():
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("sklearn-qann")
-    except PackageNotFoundError:  # run from a source tree
-        return "unknown"
-
-
 def _to_bytes(state):
     """The archive's members (name -> bytes) for ``state``."""
     encode = _Encoder()
@@ -461,7 +452,7 @@ def _to_bytes(state):
     manifest = {
         "format": FORMAT,
         "version": CHECKPOINT_VERSION,
-        "written_by": f"sklearn-qann {_version()}",
+        "written_by": f"sklearn-qann {__version__}",
         "state": encoded,
     }
     members = {
@@ -485,24 +476,14 @@ def save(path, state):
         ``path`` stays as it was.
     """
     members = _to_bytes(state)  # refuse what is not data before touching disk
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(
-        dir=folder, prefix=os.path.basename(path) + ".", suffix=".tmp"
-    )
-    try:
-        with os.fdopen(fd, "wb") as f:
-            with zipfile.ZipFile(f, "w", zipfile.ZIP_STORED) as archive:
-                for name, data in members.items():
-                    archive.writestr(zipfile.ZipInfo(name, date_time=_EPOCH), data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        # Also on KeyboardInterrupt: the previous checkpoint stays intact.
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+
+    def write(f):
+        with zipfile.ZipFile(f, "w", zipfile.ZIP_STORED) as archive:
+            for name, data in members.items():
+                archive.writestr(zipfile.ZipInfo(name, date_time=_EPOCH), data)
+
+    # Also on KeyboardInterrupt: the previous checkpoint stays intact.
+    atomic_write(path, write)
 
 
 def load(path, keys=()):

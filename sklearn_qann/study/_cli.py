@@ -11,8 +11,8 @@ import argparse
 import os
 import sys
 
-from ..identify._cli import COMMANDS as ROBOT_COMMANDS
-from ..identify._cli import OneLineParser, add_commands, run_command
+from .._cli import OneLineParser
+from ..identify import CLI_COMMANDS, add_cli_commands, run_cli_command
 from ._config import PRESETS, StudyError
 from ._pipeline import PROTOCOLS
 from ._run import run_study
@@ -125,7 +125,7 @@ def build_parser():
         action="store_true",
         help="replace a different study found in --out instead of refusing",
     )
-    add_commands(sub)
+    add_cli_commands(sub)
     return parser
 
 
@@ -151,8 +151,8 @@ def main(argv=None):
         argv = ["study", *argv]  # the study is the default command
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command in ROBOT_COMMANDS:
-        return run_command(args, parser)
+    if args.command in CLI_COMMANDS:
+        return run_cli_command(args, parser)
     try:
         run_study(
             args.preset,
