@@ -62,6 +62,19 @@ def _noise(text):
     return levels
 
 
+#: The option of each setting a StudyError may name.
+_FLAGS = {
+    "out": "--out",
+    "n_trials": "--trials",
+    "seed": "--seed",
+    "noise_mm": "--noise",
+    "protocols": "--protocol",
+    "preset": "--preset",
+    "scheduler": "--scheduler",
+    "search_splits": "--search-splits",
+}
+
+
 def build_parser():
     parser = OneLineParser(
         prog="sklearn-qann",
@@ -167,17 +180,7 @@ def main(argv=None):
             fresh=args.fresh,
         )
     except StudyError as exc:
-        option = str(exc).split(":", 1)[0]
-        flag = {
-            "out": "--out",
-            "n_trials": "--trials",
-            "seed": "--seed",
-            "noise": "--noise",
-            "protocol": "--protocol",
-            "preset": "--preset",
-            "scheduler": "--scheduler",
-            "search_splits": "--search-splits",
-        }.get(option)
+        flag = _FLAGS.get(exc.setting)
         message = str(exc) if flag is None else f"argument {flag}: {exc}"
         parser.exit(2, f"{parser.prog} study: error: {message}\n")
     return 0

@@ -6,6 +6,7 @@ import math
 import numbers
 
 from ._pipeline import PROTOCOLS
+from ._settings import SETTING_NAMES, StudySettings
 
 #: Every setting of a study; a preset fills them all. The 50/21 split runs
 #: ``n_trials`` trials too; the noise sweep ``min(noise_trials, n_trials)``;
@@ -87,31 +88,68 @@ ADDITIVE_SETTINGS = ("search_splits",)
 
 
 class StudyError(ValueError):
-    """A bad study setting, or an output folder holding another study."""
+    """A bad study setting, or an output folder holding another study.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, naming the setting and the value.
+    setting : str or None, default=None
+        The setting at fault: a :class:`StudySettings` field, ``"out"``,
+        ``"scheduler"``, or the unknown name given; None when no one
+        setting is.
+
+    Attributes
+    ----------
+    setting : str or None
+        As given.
+    """
+
+    def __init__(self, message, setting=None):
+        super().__init__(message)
+        self.setting = setting
+
+    def __reduce__(self):
+        # Keep the setting across pickling (joblib workers, dask).
+        return type(self), (str(self), self.setting)
 
 
 def _positive_int(name, value, low=1):
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise StudyError(f"{name} must be an integer >= {low}, got {value!r}.")
+        raise StudyError(f"{name} must be an integer >= {low}, got {value!r}.", name)
     if value < low:
-        raise StudyError(f"{name} must be >= {low}, got {value}.")
+        raise StudyError(f"{name} must be >= {low}, got {value}.", name)
     return int(value)
 
 
-def make_settings(preset="quick", **overrides):
-    """The full settings of a study: ``preset`` with ``overrides`` (None: keep).
+def make_settings(preset="quick", overrides=None):
+    """The full settings of a study: ``preset`` with ``overrides``.
+
+    Parameters
+    ----------
+    preset : {"quick", "paper"}, default="quick"
+        The preset to start from.
+    overrides : dict or None, default=None
+        Setting name -> value; a value of None keeps the preset's.
+
+    Returns
+    -------
+    settings : StudySettings
 
     Raises
     ------
     StudyError
-        Naming the setting and the bad value.
+        Naming the setting (its ``setting`` attribute too) and the bad value.
     """
     if preset not in PRESETS:
-        raise StudyError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}.")
+        raise StudyError(
+            f"preset must be one of {sorted(PRESETS)}, got {preset!r}.", "preset"
+        )
+    overrides = dict(overrides or {})
     settings = {"preset": preset, **PRESETS[preset]}
     for name, value in overrides.items():
         if name not in settings or name == "preset":
-            raise StudyError(f"unknown study setting {name!r}.")
+            raise StudyError(f"unknown study setting {name!r}.", name)
         if value is not None:
             settings[name] = value
     for name in _COUNTS:
@@ -132,9 +170,29 @@ def make_settings(preset="quick", **overrides):
         sizes = [n for n in sizes if n < settings["n_train"]]
         sizes = [n for n in sizes if n >= 2] + [settings["n_train"]]
     settings["learning_sizes"] = _learning_sizes(sizes, settings["n_train"])
+    settings.update(_swarm_settings(settings))
+    settings["protocols"] = _protocols(settings["protocols"])
+    seed = settings["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise StudyError(f"seed must be an integer >= 0, got {seed!r}.", "seed")
+    settings["seed"] = int(seed)
+    return StudySettings(
+        **{
+            name: tuple(settings[name])
+            if isinstance(settings[name], list)
+            else settings[name]
+            for name in SETTING_NAMES
+        }
+    )
+
+
+def _swarm_settings(settings):
+    """The checked ``swarm_patience``, ``swarm_tol``, ``search_*`` settings."""
+    out = {}
     patience = settings["swarm_patience"]
     if patience is not None:
-        settings["swarm_patience"] = _positive_int("swarm_patience", patience)
+        patience = _positive_int("swarm_patience", patience)
+    out["swarm_patience"] = patience
     tol = settings["swarm_tol"]
     if (
         isinstance(tol, bool)
@@ -142,35 +200,41 @@ def make_settings(preset="quick", **overrides):
         or not math.isfinite(tol)
         or tol < 0
     ):
-        raise StudyError(f"swarm_tol must be a finite number >= 0, got {tol!r}.")
-    settings["swarm_tol"] = float(tol)
+        raise StudyError(
+            f"swarm_tol must be a finite number >= 0, got {tol!r}.", "swarm_tol"
+        )
+    out["swarm_tol"] = float(tol)
     splits = _positive_int("search_splits", settings["search_splits"], low=0)
     if splits == 1:
         raise StudyError(
             "search_splits must be 0 (left out) or >= 2: one split is the "
-            "paper's fitness, which every study runs."
+            "paper's fitness, which every study runs.",
+            "search_splits",
         )
-    settings["search_splits"] = splits
+    out["search_splits"] = splits
     if settings["search_dtype"] not in ("float32", "float64"):
         raise StudyError(
             "search_dtype must be 'float32' or 'float64', "
-            f"got {settings['search_dtype']!r}."
+            f"got {settings['search_dtype']!r}.",
+            "search_dtype",
         )
-    protocols = settings["protocols"]
+    out["search_dtype"] = settings["search_dtype"]
+    return out
+
+
+def _protocols(given):
+    """The protocols in :data:`PROTOCOLS` order; "both" is every one."""
+    protocols = given
     if isinstance(protocols, str):
         protocols = list(PROTOCOLS) if protocols == "both" else [protocols]
     protocols = list(protocols)
     bad = [p for p in protocols if p not in PROTOCOLS]
     if bad or not protocols:
         raise StudyError(
-            f"protocol must be one of {[*PROTOCOLS, 'both']}, got {settings['protocols']!r}."
+            f"protocol must be one of {[*PROTOCOLS, 'both']}, got {given!r}.",
+            "protocols",
         )
-    settings["protocols"] = [p for p in PROTOCOLS if p in protocols]
-    seed = settings["seed"]
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        raise StudyError(f"seed must be an integer >= 0, got {seed!r}.")
-    settings["seed"] = int(seed)
-    return settings
+    return [p for p in PROTOCOLS if p in protocols]
 
 
 def _noise_levels(levels):
@@ -179,12 +243,14 @@ def _noise_levels(levels):
     out = []
     for level in levels:
         if isinstance(level, bool) or not isinstance(level, numbers.Real):
-            raise StudyError(f"noise must be numbers in mm, got {level!r}.")
+            raise StudyError(f"noise must be numbers in mm, got {level!r}.", "noise_mm")
         if not math.isfinite(level) or level < 0:
-            raise StudyError(f"noise must be finite and >= 0 (mm), got {level!r}.")
+            raise StudyError(
+                f"noise must be finite and >= 0 (mm), got {level!r}.", "noise_mm"
+            )
         out.append(float(level))
     if not out:
-        raise StudyError("noise needs at least one level (mm).")
+        raise StudyError("noise needs at least one level (mm).", "noise_mm")
     return sorted(set(out))
 
 
@@ -195,12 +261,12 @@ def _robot_counts(counts):
         f"got {counts!r}."
     )
     if isinstance(counts, (str, bytes)) or not hasattr(counts, "__len__"):
-        raise StudyError(message)
+        raise StudyError(message, "robustness_robots")
     if len(counts) != 2:
-        raise StudyError(message)
+        raise StudyError(message, "robustness_robots")
     for n in counts:
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-            raise StudyError(message)
+            raise StudyError(message, "robustness_robots")
     return [int(n) for n in counts]
 
 
@@ -208,17 +274,20 @@ def _learning_sizes(sizes, n_train):
     """Sorted distinct training sizes, each in [2, n_train]."""
     if isinstance(sizes, (str, bytes)) or not hasattr(sizes, "__iter__"):
         raise StudyError(
-            f"learning_sizes must be a list of integers >= 2, got {sizes!r}."
+            f"learning_sizes must be a list of integers >= 2, got {sizes!r}.",
+            "learning_sizes",
         )
     out = []
     for n in sizes:
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 2:
             raise StudyError(
-                f"learning_sizes must be integers >= 2, got {n!r} in {list(sizes)!r}."
+                f"learning_sizes must be integers >= 2, got {n!r} in {list(sizes)!r}.",
+                "learning_sizes",
             )
         if n > n_train:
             raise StudyError(
-                f"learning_sizes must be at most n_train ({n_train}), got {n}."
+                f"learning_sizes must be at most n_train ({n_train}), got {n}.",
+                "learning_sizes",
             )
         out.append(int(n))
     return sorted(set(out))
@@ -229,7 +298,19 @@ def differing_settings(old, settings):
 
     A setting of :data:`ADDED_SETTINGS` that ``old`` lacks is no difference:
     the folder was written before it existed and holds none of its work.
+
+    Parameters
+    ----------
+    old : dict or None
+        The folder's settings, as its ``config.json`` holds them.
+    settings : StudySettings
+        This study's.
+
+    Returns
+    -------
+    names : list of str
     """
+    settings = settings.to_dict()
     if old is None:
         return list(settings)
     changed = [

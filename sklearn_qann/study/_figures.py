@@ -1,18 +1,25 @@
 """The study's figures: the paper's Figures 3-10 and ours, as PNG files.
 
 Each function draws one figure from the study's results and saves it; none
-fits anything. matplotlib is imported lazily with the non-interactive Agg
-backend, so a study runs on a machine without a display.
+fits anything; :func:`draw_figures` draws every one of a study. matplotlib
+is imported lazily with the non-interactive Agg backend, so a study runs on
+a machine without a display.
 """
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..networks import activations as act
-from ..robot import simulate
-from ._robustness import CONDITIONS, FEATURES, NETWORKS, SPLIT
-from ._trials import LEAST_SQUARES, TARGETS, UNITS
+from ..robot import FEATURE_KINDS, simulate
+from ._findings import learning_rows
+from ._robustness import CONDITIONS
+from ._settings import NETWORKS, TARGETS, UNITS
+from ._tables import robustness_rows
+from ._tasks import one_split
+from ._trials import LEAST_SQUARES
 
 COLORS = {
     "QANN": "tab:purple",
@@ -262,10 +269,15 @@ def learning_curve(table_rows, path):
 
 
 def swarm(searches, path):
-    """The swarm's convergence and every particle's score, per search."""
+    """The swarm's convergence and every particle's score, per search.
+
+    ``searches`` maps each :class:`~sklearn_qann.study._tasks.SearchKey` to
+    its record; those at the paper's one-split fitness are drawn.
+    """
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    for (protocol, network), s in searches.items():
+    for key, s in one_split(searches).items():
+        protocol, network = key.protocol, key.network
         style = "-" if protocol == "paper" else ":"
         best = -np.asarray(s["convergence_curve"])
         axes[0].plot(
@@ -311,7 +323,7 @@ def trial_distributions(trials, path):
     """Validation RMSE over the trials, per protocol, network and target."""
     plt = _plt()
     rows = trials[trials["split"].str.endswith("random")]
-    groups = [(p, n) for p in rows["protocol"].unique() for n in ("QANN", "CANN")]
+    groups = [(p, n) for p in rows["protocol"].unique() for n in NETWORKS]
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
     for j, t in enumerate(TARGETS):
         ax = axes[j]
@@ -342,7 +354,7 @@ def noise_sweep(trials, path):
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for j, t in enumerate(TARGETS):
         ax = axes[j]
-        for network in ("QANN", "CANN", *LEAST_SQUARES):
+        for network in (*NETWORKS, *LEAST_SQUARES):
             sub = rows[rows.network == network].groupby("noise_mm")[f"val_rmse_{t}"]
             mean, sd = sub.mean().reindex(levels), sub.std().reindex(levels)
             least = LEAST_SQUARES.get(network)
@@ -372,8 +384,8 @@ def noise_sweep(trials, path):
 def robustness(trials, path):
     """Validation RMSE per robustness condition and network, log scale."""
     plt = _plt()
-    rows = trials[trials["split"] == SPLIT]
-    conditions = [(f, *c) for f in FEATURES for c in CONDITIONS]
+    rows = robustness_rows(trials)
+    conditions = [(f, *c) for f in FEATURE_KINDS for c in CONDITIONS]
     x = np.arange(len(conditions))
     width = 0.8 / len(NETWORKS)
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
@@ -410,3 +422,55 @@ def robustness(trials, path):
         ax.legend(fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def draw_figures(folder, settings, searches, trials, details):
+    """Every figure of a study, into ``folder``; the ones its parts call for.
+
+    Parameters
+    ----------
+    folder : str
+        Where the PNG files go (created).
+    settings : StudySettings
+        The learning curve's settings.
+    searches : dict of SearchKey to dict
+        The searches' records.
+    trials : DataFrame
+        ``trials.csv``.
+    details : dict
+        ``{protocol: {network: details}}`` of the trials that kept them.
+
+    Returns
+    -------
+    figures : dict of str to str
+        Each figure's name and path; the learning curve and robustness
+        figures only when those parts ran.
+    """
+    os.makedirs(folder, exist_ok=True)
+
+    def path(name):
+        return os.path.join(folder, name)
+
+    figures = {
+        "activations": activations(path("activations.png")),
+        "trajectories": trajectories(path("trajectories.png")),
+    }
+    for protocol, d in details.items():
+        figures[f"cost_{protocol}"] = cost_curves(
+            d, protocol, path(f"cost_curves_{protocol}.png")
+        )
+        figures[f"predictions_{protocol}"] = predictions(
+            d, protocol, path(f"predictions_{protocol}.png")
+        )
+        figures[f"residuals_{protocol}"] = residuals(
+            d, protocol, path(f"residuals_{protocol}.png")
+        )
+    figures["swarm"] = swarm(searches, path("swarm.png"))
+    figures["trials"] = trial_distributions(trials, path("trials.png"))
+    figures["noise"] = noise_sweep(trials, path("noise_sweep.png"))
+    learning = learning_rows(trials, settings)
+    if not learning.empty:
+        figures["learning"] = learning_curve(learning, path("learning_curve.png"))
+    if not robustness_rows(trials).empty:
+        figures["robustness"] = robustness(trials, path("robustness.png"))
+    return figures

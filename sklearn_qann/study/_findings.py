@@ -1,19 +1,23 @@
 """The report's findings beyond the verdicts: the learning curve, the tuned
-value's fragility and what the numbers mean for the paper's claims.
+value's fragility and the robustness section's sentences.
 
 Pure functions of ``trials.csv`` (a DataFrame), the search records and the
-comparisons; each returns a table (DataFrame) or sentences.
+settings; each returns a table (DataFrame) or sentences.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 
-from ._report import _fmt, _pm, better, collapsed_counts, compare
+from ._comparisons import better, collapsed_counts, compare
+from ._render import fmt, pm
+from ._robustness import CONDITIONS
+from ._settings import NETWORKS, TARGETS, UNITS, is_main_random
 from ._statistics import crossover
-from ._trials import TARGETS, UNITS, is_main_random
+from ._tables import robustness_rows
 
 # ------------------------------------------------------------ learning curve
 
@@ -29,51 +33,48 @@ def learning_rows(trials, settings):
         return rows
     full = trials[
         trials.split.map(is_main_random)
-        & (trials.trial < settings["learning_trials"])
-        & (trials.n_train == settings["n_train"])
+        & (trials.trial < settings.learning_trials)
+        & (trials.n_train == settings.n_train)
     ]
-    if settings["n_train"] in settings["learning_sizes"]:
+    if settings.n_train in settings.learning_sizes:
         rows = pd.concat([rows, full], ignore_index=True)
     return rows
+
+
+def _learning_row(protocol, size, t, sub, c):
+    """One row of :func:`learning_table`: ``c`` compares ``sub``'s networks."""
+    q, k = sub[sub.network == "QANN"], sub[sub.network == "CANN"]
+    return {
+        "protocol": protocol,
+        "training robots": int(size),
+        "target": f"{t} [{UNITS[t]}]",
+        "QANN": pm(q[f"val_rmse_{t}"].mean(), q[f"val_rmse_{t}"].std()),
+        "CANN": pm(k[f"val_rmse_{t}"].mean(), k[f"val_rmse_{t}"].std()),
+        "QANN - CANN [95 % CI]": (
+            f"{fmt(c['mean_diff'])} [{fmt(c['ci_low'])}, {fmt(c['ci_high'])}]"
+        ),
+        "p": c["p"],
+        "verdict": better(c),
+        "QANN wins": f"{c['wins_a']}/{c['n']}",
+        "collapsed QANN / CANN": (
+            f"{c['collapsed'].get('QANN', 0)} / {c['collapsed'].get('CANN', 0)}"
+        ),
+        "mean predictor": c["floor"],
+    }
 
 
 def learning_table(trials, settings):
     """Validation RMSE of both networks per protocol, size and target."""
     rows = learning_rows(trials, settings)
     out = []
-    for protocol in settings["protocols"]:
+    for protocol in settings.protocols:
         for size in sorted(rows.n_train.unique()):
             sub = rows[(rows.protocol == protocol) & (rows.n_train == size)]
             if sub.empty:
                 continue
             for t in TARGETS:
-                c = compare(sub, t, n_train=int(size), n_test=settings["n_val"])
-                q, k = sub[sub.network == "QANN"], sub[sub.network == "CANN"]
-                out.append(
-                    {
-                        "protocol": protocol,
-                        "training robots": int(size),
-                        "target": f"{t} [{UNITS[t]}]",
-                        "QANN": _pm(
-                            q[f"val_rmse_{t}"].mean(), q[f"val_rmse_{t}"].std()
-                        ),
-                        "CANN": _pm(
-                            k[f"val_rmse_{t}"].mean(), k[f"val_rmse_{t}"].std()
-                        ),
-                        "QANN - CANN [95 % CI]": (
-                            f"{_fmt(c['mean_diff'])} "
-                            f"[{_fmt(c['ci_low'])}, {_fmt(c['ci_high'])}]"
-                        ),
-                        "p": c["p"],
-                        "verdict": better(c),
-                        "QANN wins": f"{c['wins_a']}/{c['n']}",
-                        "collapsed QANN / CANN": (
-                            f"{c['collapsed'].get('QANN', 0)} / "
-                            f"{c['collapsed'].get('CANN', 0)}"
-                        ),
-                        "mean predictor": c["floor"],
-                    }
-                )
+                c = compare(sub, t, n_train=int(size), n_test=settings.n_val)
+                out.append(_learning_row(protocol, size, t, sub, c))
     return pd.DataFrame(out)
 
 
@@ -86,7 +87,7 @@ def learning_crossovers(trials, settings):
     """
     rows = learning_rows(trials, settings)
     out = []
-    for protocol in settings["protocols"]:
+    for protocol in settings.protocols:
         sub = rows[rows.protocol == protocol]
         if sub.empty:
             continue
@@ -139,196 +140,164 @@ def learning_findings(trials, settings):
 # ----------------------------------------------------------------- fragility
 
 
-def fragility_table(trials, searches, split_searches, settings):
+def fragility_table(trials, searches, settings):
     """Each tuned learning rate of the paper protocol and its trials' fate.
 
     One row per network and fitness: the paper's (one hold-out split and
     one seed) and, when the study ran it, the mean over ``search_splits``
     hold-out splits; with the swarm's steps and the trials at that value
     (the randomised splits): collapsed fits and validation RMSE.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        ``trials.csv``.
+    searches : dict of SearchKey to dict
+        Every search's record.
+    settings : StudySettings
+        Names the randomised splits.
+
+    Returns
+    -------
+    table : DataFrame
+        Empty when the paper protocol did not run.
     """
     out = []
-    for network in ("QANN", "CANN"):
-        pairs = [(searches.get(("paper", network)), 1)]
-        if network in split_searches:
-            pairs.append((split_searches[network], split_searches[network]["splits"]))
-        for record, splits in pairs:
-            if record is None:
+    for network in NETWORKS:
+        for key, record in searches.items():
+            if key.protocol != "paper" or key.network != network:
                 continue
-            label = f"{settings['n_train']}/{settings['n_val']} random"
-            if splits > 1:
-                label += f", {splits}-split fitness"
             sub = trials[
-                (trials.split == label)
+                (trials.split == settings.random_split(key.splits))
                 & (trials.protocol == "paper")
                 & (trials.network == network)
             ]
             if sub.empty:
                 continue
-            n = len(sub)
-            row = {
-                "network": network,
-                "fitness": "one split (the paper's)"
-                if splits == 1
-                else f"mean over {splits} splits",
-                "learning rate": record["best_value"],
-                "swarm steps": record.get("n_steps", len(record["convergence_curve"])),
-                "candidates collapsed": f"{record['n_collapsed']}/{len(record['scores'])}",
-                "trials": n,
-            }
-            for t in TARGETS:
-                k = collapsed_counts(sub, t).get(network, 0)
-                row[f"collapsed {t}"] = f"{k}/{n} ({100 * k / n:.0f} %)"
-                row[f"validation {t} [{UNITS[t]}]"] = _pm(
-                    sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
-                )
-            out.append(row)
+            out.append(_fragility_row(key, record, sub))
     return pd.DataFrame(out)
 
 
-# ------------------------------------------------------------ paper's claims
+def _fragility_row(key, record, sub):
+    """One row of :func:`fragility_table`: ``sub`` are the search's trials."""
+    n = len(sub)
+    row = {
+        "network": key.network,
+        "fitness": "one split (the paper's)"
+        if key.splits == 1
+        else f"mean over {key.splits} splits",
+        "learning rate": record["best_value"],
+        "swarm steps": record.get("n_steps", len(record["convergence_curve"])),
+        "candidates collapsed": f"{record['n_collapsed']}/{len(record['scores'])}",
+        "trials": n,
+    }
+    for t in TARGETS:
+        k = collapsed_counts(sub, t).get(key.network, 0)
+        row[f"collapsed {t}"] = f"{k}/{n} ({100 * k / n:.0f} %)"
+        row[f"validation {t} [{UNITS[t]}]"] = pm(
+            sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
+        )
+    return row
 
 
-def _find(comps, split, protocol, target):
-    for c in comps:
-        if c["split"] == split and c["protocol"] == protocol and c["target"] == target:
-            return c
-    return None
+# ---------------------------------------------------------------- robustness
 
 
-def _status(ok, testable=True):
-    if not testable:
-        return "not testable here"
-    return "reproduced" if ok else "not reproduced"
+def _times(ratio):
+    """A ratio in words: two significant digits, no exponent."""
+    if not np.isfinite(ratio) or ratio <= 0:
+        return fmt(float(ratio))
+    if ratio < 10:
+        return f"{ratio:.2g}"
+    digits = int(math.floor(math.log10(ratio))) - 1
+    return f"{round(ratio, -digits):,.0f}"
 
 
-def paper_claims(trials, comps, settings):
-    """Each claim of the paper's conclusion against this study's numbers.
+def _changes(new, old):
+    """Per target, ``new`` against ``old``: "13 and 28 times lower"."""
+    words = [
+        ("lower", _times(o / n)) if n <= o else ("higher", _times(n / o))
+        for n, o in zip(new, old)
+    ]
+    if len({way for way, _ in words}) == 1:
+        return f"{' and '.join(r for _, r in words)} times {words[0][0]}"
+    return " and ".join(f"{r} times {way}" for way, r in words)
 
-    Tested under the paper protocol on the randomised splits (the paper's
-    setting), with the standardised protocol's answer beside it. Returns a
-    DataFrame: claim, the paper's numbers, ours, status and the test.
+
+def _value(v, t):
+    return f"{v:.3g} {UNITS[t]}"
+
+
+def _pair(means, prefix="val_rmse_"):
+    """The targets' values of one condition: "0.702 kg and 0.214 kg m^2"."""
+    return " and ".join(_value(means[prefix + t], t) for t in TARGETS)
+
+
+def _rmses(means):
+    return [means[f"val_rmse_{t}"] for t in TARGETS]
+
+
+def _condition_means(rows):
+    """Mean validation RMSE and floor per (network, features, training, test)."""
+    columns = [f"{p}val_rmse_{t}" for p in ("", "mean_") for t in TARGETS]
+    keys = ["network", "features", "training", "test_robots"]
+    means = rows.groupby(keys)[columns].mean()
+    return {k: v for k, v in means.iterrows() if np.isfinite(v.to_numpy()).all()}
+
+
+def _floor_note(means):
+    """Where an error is no better than predicting the training mean."""
+    worse = [
+        f"{t} ({_value(means[f'mean_val_rmse_{t}'], t)})"
+        for t in TARGETS
+        if means[f"val_rmse_{t}"] >= means[f"mean_val_rmse_{t}"]
+    ]
+    if not worse:
+        return ""
+    return f", no better than predicting the mean on {' and '.join(worse)}"
+
+
+def _mismatch_finding(network, ref, mis, rnd):
+    ratios = " and ".join(_times(m / r) for m, r in zip(_rmses(mis), _rmses(ref)))
+    return (
+        f"Paper features: trained on nominal robots, {network}'s validation RMSE "
+        f"on mismatched robots is {_pair(mis)}, {ratios} times its RMSE on nominal "
+        f"robots ({_pair(ref)}){_floor_note(mis)}; randomising the constants in "
+        f"training brings it to {_pair(rnd)}, "
+        f"{_changes(_rmses(rnd), _rmses(mis))}."
+    )
+
+
+def _rich_finding(network, n_features, mis, rnd, paper_rnd):
+    return (
+        f"Rich features ({n_features}): on mismatched robots, {network} trained on "
+        f"nominal robots errs by {_pair(mis)}; trained with randomised constants "
+        f"by {_pair(rnd)}, {_changes(_rmses(rnd), _rmses(paper_rnd))} than with "
+        "the paper's features."
+    )
+
+
+def robustness_findings(trials):
+    """The robustness section's sentences, from each condition's mean RMSE.
+
+    Per network: what the mismatch does to the nominal-trained network and
+    what randomised training recovers, on the paper's features; then the
+    rich features against the paper's. A sentence whose conditions did not
+    all give finite errors is left out.
     """
-    split = f"{settings['n_train']}/{settings['n_val']} random"
-    rows = trials[trials.split == split]
+    rows = robustness_rows(trials)
+    if rows.empty:
+        return []
+    means = _condition_means(rows)
     out = []
-    for protocol in settings["protocols"]:
-        sub = rows[rows.protocol == protocol]
-        if sub.empty:
+    for network in NETWORKS:
+        ref, mis, rnd = (means.get((network, "paper", *c)) for c in CONDITIONS)
+        if ref is None or mis is None or rnd is None:
             continue
-        q, c = sub[sub.network == "QANN"], sub[sub.network == "CANN"]
-        inertia = _find(comps, split, protocol, "inertia")
-        mass = _find(comps, split, protocol, "mass")
-
-        # 1. Training RMSE for mass, 0.0031 -> 0.0028 kg.
-        tq, tc = q.train_rmse_mass.mean(), c.train_rmse_mass.mean()
-        lower = (
-            q.set_index("trial").train_rmse_mass < c.set_index("trial").train_rmse_mass
-        ).sum()
-        out.append(
-            {
-                "protocol": protocol,
-                "claim": "QANN trains mass to a lower RMSE than CANN",
-                "paper": "0.0028 against 0.0031 kg (-9.7 %)",
-                "this study": f"{_fmt(tq)} against {_fmt(tc)} kg "
-                f"({100 * (tq - tc) / tc:+.0f} %), QANN lower in {lower} of {len(q)}",
-                "status": _status(tq < tc and lower > len(q) / 2),
-                "test": "QANN's mean training RMSE lower, and lower in most trials",
-            }
-        )
-        # 2. Validation RMSE for inertia, 0.125 -> 0.0195 kg m^2.
-        if inertia is not None:
-            learned = inertia["mean_a"] < inertia["floor"]
-            ok = better(inertia) == "QANN better" and learned
-            why = (
-                f"QANN significantly lower and below the mean predictor "
-                f"({inertia['floor']:.3g} kg m^2); p = {inertia['p']:.2g}"
-            )
-            if not learned:
-                why += "; QANN learned nothing on inertia"
-            out.append(
-                {
-                    "protocol": protocol,
-                    "claim": "QANN validates inertia far better than CANN",
-                    "paper": "0.0195 against 0.125 kg m^2 (-84.4 %)",
-                    "this study": f"{_fmt(inertia['mean_a'])} against "
-                    f"{_fmt(inertia['mean_b'])} kg m^2 ({inertia['pct_diff']:+.0f} %)",
-                    "status": _status(ok),
-                    "test": why,
-                }
-            )
-        # 3. "Consistently outperformed": QANN wins nearly every trial.
-        if mass is not None and inertia is not None:
-            wins = [mass["wins_a"], inertia["wins_a"]]
-            n = min(mass["n"], inertia["n"])
-            out.append(
-                {
-                    "protocol": protocol,
-                    "claim": "QANN consistently outperforms CANN over 100 trials",
-                    "paper": 'every trial ("consistently")',
-                    "this study": f"QANN lower in {wins[0]} (mass) and {wins[1]} "
-                    f"(inertia) of {n} trials",
-                    "status": _status(min(wins) >= 0.9 * n),
-                    "test": "QANN lower in at least 90 % of the trials on both targets",
-                }
-            )
-        # 4. Faster convergence.
-        eq = [q[f"epochs_to_r2_99_{t}"] for t in TARGETS]
-        ec = [c[f"epochs_to_r2_99_{t}"] for t in TARGETS]
-        reached = [e.notna().mean() > 0.5 for e in eq + ec]
-        faster = all(a.median() < b.median() for a, b in zip(eq, ec))
-        out.append(
-            {
-                "protocol": protocol,
-                "claim": "QANN converges faster",
-                "paper": "Fig. 7, no number",
-                "this study": "median epochs to a training R^2 of 0.99, QANN / "
-                "CANN: "
-                + ", ".join(
-                    f"{t} {_fmt(a.median())} / {_fmt(b.median())}"
-                    for t, a, b in zip(TARGETS, eq, ec)
-                ),
-                "status": _status(faster, testable=all(reached)),
-                "test": "QANN's median lower on both targets"
-                + (
-                    "; needs both networks to reach R^2 0.99 in most trials"
-                    if not all(reached)
-                    else ""
-                ),
-            }
-        )
-        # 5. Better stability: a smaller spread over the trials.
-        sq = [q[f"val_rmse_{t}"].std() for t in TARGETS]
-        sc = [c[f"val_rmse_{t}"].std() for t in TARGETS]
-        out.append(
-            {
-                "protocol": protocol,
-                "claim": "QANN is more stable (less spread over trials)",
-                "paper": "no number",
-                "this study": "sd of validation RMSE, QANN / CANN: "
-                + ", ".join(
-                    f"{t} {_fmt(a)} / {_fmt(b)}" for t, a, b in zip(TARGETS, sq, sc)
-                ),
-                "status": _status(all(a < b for a, b in zip(sq, sc))),
-                "test": "QANN's sd lower on both targets",
-            }
-        )
-    return pd.DataFrame(out)
-
-
-def claims_summary(claims):
-    """One sentence per protocol: how many claims held."""
-    out = []
-    for protocol, sub in claims.groupby("protocol", sort=False):
-        counts = sub.status.value_counts()
-        parts = [
-            f"{counts.get(s, 0)} {s}"
-            for s in ("reproduced", "not reproduced", "not testable here")
-            if counts.get(s, 0)
-        ]
-        out.append(
-            f"{protocol} protocol: of the paper's {len(sub)} claims, "
-            + ", ".join(parts)
-            + "."
-        )
+        out.append(_mismatch_finding(network, ref, mis, rnd))
+        rich_mis = means.get((network, "rich", "nominal", "mismatched"))
+        rich_rnd = means.get((network, "rich", "randomised", "mismatched"))
+        if rich_mis is not None and rich_rnd is not None:
+            n_features = int(rows[rows.features == "rich"].n_features.max())
+            out.append(_rich_finding(network, n_features, rich_mis, rich_rnd, rnd))
     return out

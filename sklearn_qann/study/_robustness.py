@@ -19,25 +19,23 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..robot import CarLikeRobotSimulator, RobotParams
-from ._pipeline import fitted_network, make_identification_pipeline
-from ._trials import TARGETS, _base_row, _rmse, _step, draw_robots, seed_of, task_key
+from ..identify import NUISANCE_RANGES
+from ..robot import FEATURE_KINDS, CarLikeRobotSimulator, RobotParams
+from ._fitting import fit_and_score, rmse
+from ._settings import NETWORKS, TARGETS
+from ._tasks import SearchKey, Task, seed_of
+from ._trials import draw_parameters
 
 #: The ``split`` of the section's rows in ``trials.csv``.
 SPLIT = "robustness"
 #: Always the standardised protocol: scaled features and targets, L-BFGS.
 PROTOCOL = "standardised"
-NETWORKS = ("QANN", "CANN")
-#: The simulator's feature sets compared (``CarLikeRobotSimulator(features=)``).
-FEATURES = ("paper", "rich")
 #: A mismatched robot's constants: each drawn uniformly, apart from the
-#: others, as this factor range times its nominal value.
+#: others, as this factor range times its nominal value; the identifier's
+#: nuisance ranges, as factors of :class:`RobotParams`'s nominal values.
 MISMATCH = {
-    "cornering_front": (0.8, 1.2),
-    "cornering_rear": (0.8, 1.2),
-    "viscous_surge": (0.7, 1.3),
-    "viscous_sway": (0.7, 1.3),
-    "viscous_yaw": (0.7, 1.3),
+    name: tuple(round(bound / getattr(RobotParams(), name), 12) for bound in span)
+    for name, span in NUISANCE_RANGES
 }
 #: How soon a task starts (higher first): these are the study's longest.
 PRIORITY = {"paper": 1, "rich": 2}
@@ -84,46 +82,44 @@ def plan_robustness(settings, tuned):
 
     Parameters
     ----------
-    settings : dict
+    settings : StudySettings
         The study's settings (``robustness_robots``, ``robustness_trials``,
         ``seed``, ``epochs``).
-    tuned : dict
-        ``tuned[(protocol, network)]``: the swarm's best parameters; the
-        standardised protocol's are used where it was tuned.
+    tuned : dict of SearchKey to dict
+        The swarm's best parameters; the standardised protocol's are used
+        where it was tuned.
 
     Returns
     -------
-    tasks : list of dict
+    tasks : list of Task
         In the order of ``trials.csv``.
     """
-    seed = settings["seed"]
-    n_train, n_test = settings["robustness_robots"]
+    seed = settings.seed
+    n_train, n_test = settings.robustness_robots
     tasks = []
-    for trial in range(settings["robustness_trials"]):
+    for trial in range(settings.robustness_trials):
         rng = np.random.default_rng(seed_of(seed, SPLIT, trial))
         robots = {
-            "train": draw_robots(n_train, rng),
+            "train": draw_parameters(n_train, rng),
             "train_constants": draw_mismatch(n_train, rng),
-            "test": draw_robots(n_test, rng),
+            "test": draw_parameters(n_test, rng),
             "test_constants": draw_mismatch(n_test, rng),
         }
-        for features in FEATURES:
-            task = {
-                "kind": SPLIT,
-                "split": SPLIT,
-                "protocol": PROTOCOL,
-                "network": "+".join(NETWORKS),
-                "features": features,
-                "trial": trial,
-                "seed": seed_of(seed, "trial", trial),
-                "noise_mm": 0.0,
-                "epochs": settings["epochs"],
-                "details": False,
-                "priority": PRIORITY[features],
-                "params": {n: tuned.get((PROTOCOL, n), {}) for n in NETWORKS},
-                **robots,
-            }
-            task["key"] = task_key(task)
+        for features in FEATURE_KINDS:
+            task = Task(
+                kind=SPLIT,
+                split=SPLIT,
+                protocol=PROTOCOL,
+                network="+".join(NETWORKS),
+                trial=trial,
+                seed=seed_of(seed, "trial", trial),
+                noise_mm=0.0,
+                epochs=settings.epochs,
+                params={n: tuned.get(SearchKey(PROTOCOL, n), {}) for n in NETWORKS},
+                data={"features": features, **robots},
+                variant=f"_{features}",
+                priority=PRIORITY[features],
+            )
             tasks.append(task)
     return tasks
 
@@ -148,68 +144,60 @@ def robot_features(P, constants, features):
     return CarLikeRobotSimulator(features=features).transform(X)
 
 
-def robustness_trial(task):
-    """Simulate a task's robots and fit and test every network; its rows."""
-    P, P_test = np.asarray(task["train"]), np.asarray(task["test"])
-    nominal = {}
+def run_robustness(task):
+    """Runner of the section's tasks: simulate, fit and test every network.
+
+    ``task.data`` holds ``features``, the ``train`` and ``test`` robots and
+    their mismatched ``train_constants`` and ``test_constants``.
+
+    Returns
+    -------
+    rows : list of dict
+        Per network and training set, one row per test set it is tested on
+        (:data:`CONDITIONS`).
+    details : None
+    """
+    d = task.data
+    P, P_test, features = np.asarray(d["train"]), np.asarray(d["test"]), d["features"]
     train = {
-        "nominal": robot_features(P, nominal, task["features"]),
-        "randomised": robot_features(P, task["train_constants"], task["features"]),
+        "nominal": robot_features(P, {}, features),
+        "randomised": robot_features(P, d["train_constants"], features),
     }
     test = {
-        "nominal": robot_features(P_test, nominal, task["features"]),
-        "mismatched": robot_features(P_test, task["test_constants"], task["features"]),
+        "nominal": robot_features(P_test, {}, features),
+        "mismatched": robot_features(P_test, d["test_constants"], features),
     }
     rows = []
     for network in NETWORKS:
         for training, F in train.items():
             tests = {t: test[t] for tr, t in CONDITIONS if tr == training}
-            rows += _fit_and_test(task, network, training, P, F, P_test, tests)
+            rows += _condition_rows(task, network, training, P, F, P_test, tests)
     return rows, None
 
 
-def _fit_and_test(task, network, training, P, F, P_test, tests):
+def _condition_rows(task, network, training, P, F, P_test, tests):
     """Fit one network on ``(F, P)``; one row per test set of ``tests``."""
-    params = task["params"][network]
-    pipe = make_identification_pipeline(
-        network,
-        PROTOCOL,
-        random_state=task["seed"],
-        max_iter=task["epochs"],
-        **params,
-    )
-    # The features are the simulator's output for these robots already.
-    pipe.set_params(**{_step(pipe, "simulate"): "passthrough"})
-    base = _base_row(task, network, PROTOCOL, len(P), len(P_test))
+    params = task.params[network]
+    base = task.row(network, PROTOCOL, len(P), len(P_test))
     base.update(
-        features=task["features"],
+        features=task.data["features"],
         n_features=int(F.shape[1]),
         training=training,
         **{k: float(v) for k, v in params.items()},
     )
-    try:
-        pipe.fit(F, P)
-        predictions = {name: pipe.predict(F_test) for name, F_test in tests.items()}
-    except (ValueError, FloatingPointError) as exc:
-        # A fit the study cannot use is a result, not a crash.
-        error = str(exc).splitlines()[0][:200]
-        return [{**base, "test_robots": name, "error": error} for name in tests]
-    net = fitted_network(pipe)
-    base.update(
-        error="",
-        n_iter=int(net.n_iter_),
-        diverged=bool(net.diverged_),
-        collapsed_mass=bool(net.collapsed_outputs_[0]),
-        collapsed_inertia=bool(net.collapsed_outputs_[1]),
-    )
-    fitted = pipe.predict(F)
+    fit = fit_and_score(task, network, params, F, P, tests)
+    if fit.error:
+        return [{**base, "test_robots": name, "error": fit.error} for name in tests]
+    base.update(fit.status())
+    fitted = fit.predictions["train"]
     rows = []
-    for name, pred in predictions.items():
+    for name in tests:
+        pred = fit.predictions[name]
         row = {**base, "test_robots": name}
         for j, t in enumerate(TARGETS):
-            row[f"train_rmse_{t}"] = float(_rmse(P[:, j], fitted[:, j]))
-            row[f"val_rmse_{t}"] = float(_rmse(P_test[:, j], pred[:, j]))
+            row[f"train_rmse_{t}"] = float(rmse(P[:, j], fitted[:, j]))
+            row[f"val_rmse_{t}"] = float(rmse(P_test[:, j], pred[:, j]))
             row[f"val_bias_{t}"] = float(np.mean(pred[:, j] - P_test[:, j]))
-            row[f"mean_val_rmse_{t}"] = float(_rmse(P_test[:, j], P[:, j].mean()))
+            row[f"mean_val_rmse_{t}"] = float(rmse(P_test[:, j], P[:, j].mean()))
         rows.append(row)
     return rows

@@ -1,36 +1,32 @@
-"""Seeds, splits, one trial's fit and metrics, and the resumable record store.
+"""The study's robots, its trial tasks and the runners of their fits.
 
 A trial is one (seed, split): QANN and CANN of a trial share the split, the
 robots, the simulator's noise and the seed, so their difference is paired.
-Every finished search and trial is one JSON record, written atomically, so a
-killed study loses only the work in flight and a rerun skips what is done.
+:func:`plan_trials` lays out every trial task; :func:`run_fit` and
+:func:`run_noise` fit and score one (the robustness section's tasks are
+:mod:`._robustness`'s).
 """
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
-import time
-import warnings
-import zlib
+from dataclasses import dataclass
 
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
 from sklearn.model_selection import ShuffleSplit
 from threadpoolctl import threadpool_limits
 
 from ..robot import (
     CarLikeRobotSimulator,
+    draw_robots,
     identify_least_squares,
     make_paper_splits,
     simulate,
+    smoothing_window,
 )
-from ._pipeline import fitted_network, make_identification_pipeline
+from ._fitting import fit_and_score, rmse
+from ._settings import NETWORKS, ROBOT_RANGES, TARGETS
+from ._tasks import SearchKey, Task, seed_of
 
-TARGETS = ("mass", "inertia")
-UNITS = {"mass": "kg", "inertia": "kg m^2"}
-MASS_RANGE, INERTIA_RANGE = (5.0, 20.0), (0.1, 0.25)
 #: The noise sweep's least-squares rows: network code -> the forces it is
 #: given (``identify_least_squares(forces=...)``) and its label.
 LEAST_SQUARES = {
@@ -39,35 +35,24 @@ LEAST_SQUARES = {
 }
 
 
-def seed_of(seed, *keys):
-    """A reproducible 32-bit seed for one use (``keys``) of the study's seed."""
-    words = [seed] + [zlib.crc32(str(k).encode()) for k in keys]
-    return int(np.random.SeedSequence(words).generate_state(1)[0])
+def draw_parameters(n, random_state):
+    """``n`` robots with mass and inertia uniform on the paper's ranges.
 
+    Parameters
+    ----------
+    n : int
+        How many robots.
+    random_state : int, Generator or None
+        A Generator is drawn from as it is (the robustness section draws
+        several tables from one).
 
-def derived_seeds(settings):
-    """Every seed the study derives from ``settings["seed"]`` (for config.json)."""
-    seed = settings["seed"]
-    return {
-        "pool": seed_of(seed, "pool"),
-        "splits": seed_of(seed, "splits"),
-        "tuning": seed_of(seed, "tuning"),
-        "search_cv": seed_of(seed, "search-cv"),
-        "search_network": seed_of(seed, "search-net"),
-        "swarm": {p: seed_of(seed, "swarm", p) for p in settings["protocols"]},
-        "trials": [seed_of(seed, "trial", j) for j in range(settings["n_trials"])],
-        "robustness": [
-            seed_of(seed, "robustness", j) for j in range(settings["robustness_trials"])
-        ],
-    }
-
-
-def draw_robots(n, random_state):
-    """``n`` robots with mass and inertia uniform on the paper's ranges."""
-    rng = np.random.default_rng(random_state)
-    return np.column_stack(
-        [rng.uniform(*MASS_RANGE, size=n), rng.uniform(*INERTIA_RANGE, size=n)]
-    )
+    Returns
+    -------
+    P : ndarray of shape (n, 2)
+        Mass and inertia, the study's target table.
+    """
+    robots = draw_robots(ROBOT_RANGES, n, np.random.default_rng(random_state))
+    return np.column_stack([robots[t] for t in TARGETS])
 
 
 def epoch_checkpoints(epochs):
@@ -75,424 +60,322 @@ def epoch_checkpoints(epochs):
     return sorted({1, max(1, round(0.2 * epochs)), max(1, round(0.4 * epochs)), epochs})
 
 
-def least_squares_window(noise_mm):
-    """Savitzky-Golay (window, order) tuned to the noise (docs/robot.md, s. 8)."""
-    if noise_mm == 0:
-        return 7, 6
-    if noise_mm <= 0.3:
-        return 21, 5
-    if noise_mm <= 2.5:
-        return 41, 5
-    return 81, 5
+@dataclass(frozen=True, eq=False)
+class StudyData:
+    """The robots of every kind of trial, and their noise-free features.
+
+    Attributes
+    ----------
+    tuning : ndarray of shape (n_train, 2)
+        The robots the swarm tunes on, drawn apart from the trials'.
+    pool : ndarray of shape (n_train + n_val, 2)
+        The randomised splits' robots.
+    F_pool : ndarray of shape (n_train + n_val, 20)
+        Their noise-free features.
+    splits : list of (ndarray, ndarray)
+        One (train, val) index pair per trial, into ``pool``.
+    grid : tuple of 4 ndarray
+        The paper's 50/21 grid split: robots, features, validation robots,
+        validation features.
+    """
+
+    tuning: np.ndarray
+    pool: np.ndarray
+    F_pool: np.ndarray
+    splits: list
+    grid: tuple
 
 
 def plan_data(settings, n_jobs=None):
-    """The robots of every kind of trial, and their noise-free features.
+    """Draw the study's robots and simulate the pool's features once.
 
-    Returns a dict with ``"tuning"`` (the robots the swarm tunes on, drawn
-    apart from the trials' robots), ``"pool"`` (``n_train + n_val`` robots
-    and their features), ``"splits"`` (one (train, val) index pair per
-    trial, drawn by a :class:`~sklearn.model_selection.ShuffleSplit` from
-    the pool) and ``"grid"`` (the paper's 50/21 grid split and features).
     A robot's noise-free features do not depend on the split it is in, so
     each robot is simulated once and every trial fits the study pipeline
     with its simulation step done.
+
+    Parameters
+    ----------
+    settings : StudySettings
+        ``seed``, ``n_train``, ``n_val`` and ``n_trials``.
+    n_jobs : int or None, default=None
+        The simulator's workers (a dask cluster under ``--scheduler``).
+
+    Returns
+    -------
+    data : StudyData
     """
-    seed, n_train, n_val = settings["seed"], settings["n_train"], settings["n_val"]
-    pool = draw_robots(n_train + n_val, seed_of(seed, "pool"))
+    seed, n_train, n_val = settings.seed, settings.n_train, settings.n_val
+    pool = draw_parameters(n_train + n_val, seed_of(seed, "pool"))
     splitter = ShuffleSplit(
-        n_splits=settings["n_trials"],
+        n_splits=settings.n_trials,
         train_size=n_train,
         test_size=n_val,
         random_state=seed_of(seed, "splits"),
     )
     F_grid, F_grid_val, grid, grid_val = make_paper_splits("50/21")
     with threadpool_limits(1):
-        # In chunks on n_jobs workers (a dask cluster under --scheduler).
         F_pool = CarLikeRobotSimulator(n_jobs=n_jobs).transform(pool)
+    return StudyData(
+        tuning=draw_parameters(n_train, seed_of(seed, "tuning")),
+        pool=pool,
+        F_pool=F_pool,
+        splits=list(splitter.split(pool)),
+        grid=tuple(np.asarray(a) for a in (grid, F_grid, grid_val, F_grid_val)),
+    )
+
+
+def _fit_task(settings, tuned, key, kind, trial, data, size=None):
+    """A task of :func:`run_fit`: search ``key``'s network on one training set.
+
+    ``size``: the learning curve's training size, in the task's key.
+    """
+    variant = f"-splits{key.splits}" if key.splits > 1 else ""
+    return Task(
+        kind=kind,
+        split=settings.random_split(key.splits) if kind == "random" else kind,
+        protocol=key.protocol,
+        network=key.network,
+        trial=trial,
+        # Trial j has one seed whatever its kind: the noise sweep's
+        # noise-free row repeats the randomised split's trial j.
+        seed=seed_of(settings.seed, "trial", trial),
+        noise_mm=0.0,
+        epochs=settings.epochs,
+        params=tuned.get(key, {}),
+        data=data,
+        variant=variant if size is None else f"{variant}{size}",
+        # Trial 0 of each protocol's randomised splits keeps its curves and
+        # predictions, for the figures.
+        details=kind == "random" and key.splits == 1 and trial == 0,
+    )
+
+
+def _pool_data(data, train, val):
+    """:func:`run_fit`'s inputs: pool robots ``train`` and ``val``, features."""
     return {
-        "tuning": draw_robots(n_train, seed_of(seed, "tuning")),
-        "pool": (pool, F_pool),
-        "splits": list(splitter.split(pool)),
-        "grid": (
-            np.asarray(grid),
-            np.asarray(F_grid),
-            np.asarray(grid_val),
-            np.asarray(F_grid_val),
-        ),
+        "train": data.pool[train],
+        "val": data.pool[val],
+        "F_train": data.F_pool[train],
+        "F_val": data.F_pool[val],
     }
 
 
-def split_label(kind, settings, fitness_splits=0):
-    if kind != "random":
-        return kind
-    label = f"{settings['n_train']}/{settings['n_val']} random"
-    if fitness_splits:
-        label += f", {fitness_splits}-split fitness"
-    return label
+def plan_trials(settings, data, tuned):
+    """Every trial task but the robustness section's, in ``trials.csv`` order.
 
+    Kinds: ``"random"`` (randomised splits, every protocol, at the tuned
+    values; again at the ``search_splits``-split fitness's values when that
+    search ran), ``"50/21"`` (the grid split, the seed varies), ``"noise"``
+    (one task per noise level and trial: it simulates the pool with that
+    noise and fits both networks, under the standardised protocol when it
+    runs, else the paper's, with both least-squares variants of
+    :data:`LEAST_SQUARES` on the same measurements) and ``"learning"``
+    (the learning curve: the first ``size`` robots of trial j's training
+    set, validated on its validation set; the full size is the randomised
+    split's trial itself).
 
-def is_randomised(split):
-    """Whether trials of ``split`` (a trials.csv label) draw their own split."""
-    return " random" in split
+    Parameters
+    ----------
+    settings : StudySettings
+        The study's settings.
+    data : StudyData
+        Its robots (:func:`plan_data`).
+    tuned : dict of SearchKey to dict
+        Each search's best parameters; a search not in it leaves the
+        network's defaults.
 
-
-def is_main_random(split):
-    """The randomised split at the swarm's paper fitness (Table 4's rows)."""
-    return split.endswith(" random")
-
-
-def plan_trials(settings, data, tuned, tuned_splits=None):
-    """Every trial task, in the order of ``trials.csv``.
-
-    ``tuned[(protocol, network)]`` holds the swarm's best parameters;
-    ``tuned_splits[network]``, those of the paper protocol's search with the
-    ``search_splits``-split fitness, whose trials repeat the randomised
-    splits' at those parameters. Kinds:
-    ``"random"`` (randomised splits, both protocols), ``"50/21"`` (the grid
-    split, seed varies) and ``"noise"`` (one task per noise level and trial:
-    it simulates the pool with that noise and fits both networks, under the
-    standardised protocol when it runs, else the paper's, with both
-    least-squares variants of :data:`LEAST_SQUARES` on the same
-    measurements) and ``"learning"`` (the learning curve: the first
-    ``size`` robots of trial j's training set, validated on its validation
-    set; the full size is the randomised split's trial itself).
+    Returns
+    -------
+    tasks : list of Task
     """
-    seed, epochs = settings["seed"], settings["epochs"]
-    pool, F_pool = data["pool"]
-    tasks = []
-
-    def add(kind, protocol, network, trial, noise_mm, fitness_splits=0, **arrays):
-        task = {
-            "kind": kind,
-            "split": split_label(kind, settings, fitness_splits),
-            "protocol": protocol,
-            "network": network,
-            "trial": trial,
-            # Trial j has one seed whatever its kind: the noise sweep's
-            # noise-free row repeats the randomised split's trial j.
-            "seed": seed_of(seed, "trial", trial),
-            "noise_mm": float(noise_mm),
-            "epochs": epochs,
-            "details": trial == 0 and kind == "random" and not fitness_splits,
-            **arrays,
-        }
-        if fitness_splits:
-            task["fitness_splits"] = fitness_splits
-        task["key"] = task_key(task)
-        tasks.append(task)
-
-    for protocol in settings["protocols"]:
-        for trial, (tr, va) in enumerate(data["splits"]):
-            for network in ("QANN", "CANN"):
-                add(
-                    "random",
-                    protocol,
-                    network,
-                    trial,
-                    0.0,
-                    train=pool[tr],
-                    val=pool[va],
-                    F_train=F_pool[tr],
-                    F_val=F_pool[va],
-                    params=tuned.get((protocol, network), {}),
-                )
-    for network, params in (tuned_splits or {}).items():
-        for trial, (tr, va) in enumerate(data["splits"]):
-            add(
-                "random",
-                "paper",
-                network,
-                trial,
-                0.0,
-                fitness_splits=settings["search_splits"],
-                train=pool[tr],
-                val=pool[va],
-                F_train=F_pool[tr],
-                F_val=F_pool[va],
-                params=params,
-            )
-    P, F, P_val, F_val = data["grid"]
-    for protocol in settings["protocols"]:
-        for trial in range(settings["n_trials"]):
-            for network in ("QANN", "CANN"):
-                add(
-                    "50/21",
-                    protocol,
-                    network,
-                    trial,
-                    0.0,
-                    train=P,
-                    val=P_val,
-                    F_train=F,
-                    F_val=F_val,
-                    params=tuned.get((protocol, network), {}),
-                )
-    protocol = "standardised" if "standardised" in settings["protocols"] else "paper"
-    for noise_mm in settings["noise_mm"]:
-        for trial in range(settings["noise_trials"]):
-            tr, va = data["splits"][trial]
-            add(
-                "noise",
-                protocol,
-                # Named by its rows: a record from before LS-cmd is refitted.
-                "+".join(["QANN", "CANN", *LEAST_SQUARES]),
-                trial,
-                noise_mm,
-                pool=pool,
-                train_index=tr,
-                val_index=va,
-                params={n: tuned.get((protocol, n), {}) for n in ("QANN", "CANN")},
-            )
-    sizes = [n for n in settings["learning_sizes"] if n < settings["n_train"]]
-    for protocol in settings["protocols"]:
-        for size in sizes:
-            for trial in range(settings["learning_trials"]):
-                tr, va = data["splits"][trial]
-                for network in ("QANN", "CANN"):
-                    add(
-                        "learning",
-                        protocol,
-                        network,
-                        trial,
-                        0.0,
-                        train=pool[tr[:size]],
-                        val=pool[va],
-                        F_train=F_pool[tr[:size]],
-                        F_val=F_pool[va],
-                        params=tuned.get((protocol, network), {}),
-                    )
-                    tasks[-1]["key"] = task_key(tasks[-1], size=size)
+    splits = list(enumerate(data.splits))
+    tasks = [
+        _fit_task(
+            settings,
+            tuned,
+            SearchKey(protocol, network),
+            "random",
+            trial,
+            _pool_data(data, tr, va),
+        )
+        for protocol in settings.protocols
+        for trial, (tr, va) in splits
+        for network in NETWORKS
+    ]
+    tasks += [
+        _fit_task(settings, tuned, key, "random", trial, _pool_data(data, tr, va))
+        for key in tuned
+        if key.splits > 1
+        for trial, (tr, va) in splits
+    ]
+    P, F, P_val, F_val = data.grid
+    grid = {"train": P, "val": P_val, "F_train": F, "F_val": F_val}
+    tasks += [
+        _fit_task(settings, tuned, SearchKey(protocol, network), "50/21", trial, grid)
+        for protocol in settings.protocols
+        for trial in range(settings.n_trials)
+        for network in NETWORKS
+    ]
+    tasks += _noise_tasks(settings, data, tuned)
+    sizes = [n for n in settings.learning_sizes if n < settings.n_train]
+    tasks += [
+        _fit_task(
+            settings,
+            tuned,
+            SearchKey(protocol, network),
+            "learning",
+            trial,
+            _pool_data(data, data.splits[trial][0][:size], data.splits[trial][1]),
+            size=size,
+        )
+        for protocol in settings.protocols
+        for size in sizes
+        for trial in range(settings.learning_trials)
+        for network in NETWORKS
+    ]
     return tasks
 
 
-def task_key(task, size=None):
-    kind = task["kind"].replace("/", "-")
-    if "features" in task:  # the robustness section's feature set
-        kind = f"{kind}_{task['features']}"
-    if task.get("fitness_splits"):
-        kind = f"{kind}-splits{task['fitness_splits']}"
-    if size is not None:  # the learning curve's training size
-        kind = f"{kind}{size}"
-    return (
-        f"{kind}_{task['protocol']}_{task['network']}"
-        f"_noise{task['noise_mm']:g}_trial{task['trial']:03d}"
-    )
+def _noise_tasks(settings, data, tuned):
+    """One task per noise level and trial: both networks, both least squares."""
+    protocol = settings.noise_protocol
+    return [
+        Task(
+            kind="noise",
+            split="noise",
+            protocol=protocol,
+            # Named by its rows: a record from before LS-cmd is refitted.
+            network="+".join([*NETWORKS, *LEAST_SQUARES]),
+            trial=trial,
+            seed=seed_of(settings.seed, "trial", trial),
+            noise_mm=float(noise_mm),
+            epochs=settings.epochs,
+            params={n: tuned.get(SearchKey(protocol, n), {}) for n in NETWORKS},
+            data={
+                "pool": data.pool,
+                "train_index": data.splits[trial][0],
+                "val_index": data.splits[trial][1],
+            },
+        )
+        for noise_mm in settings.noise_mm
+        for trial in range(settings.noise_trials)
+    ]
 
 
-def _rmse(Y, P):
-    return np.sqrt(np.mean((np.asarray(Y) - np.asarray(P)) ** 2, axis=0))
+def network_row(task, network, params, train, val, F_train, F_val):
+    """Fit ``network`` on ``(F_train, train)``, score it on ``val``.
 
-
-def _base_row(task, network, protocol, n_train, n_val):
-    row = {
-        "split": task["split"],
-        "protocol": protocol,
-        "network": network,
-        "trial": task["trial"],
-        "seed": task["seed"],
-        "noise_mm": task["noise_mm"],
-        "n_train": n_train,
-        "n_val": n_val,
-    }
-    return row
-
-
-def fit_network(task, network, protocol, params, train, val, F_train, F_val):
-    """Fit the study pipeline on precomputed features; its row and details."""
-    pipe = make_identification_pipeline(
-        network,
-        protocol,
-        random_state=task["seed"],
-        max_iter=task["epochs"],
-        **params,
-    )
-    # The features are the simulator's output for these robots already.
-    pipe.set_params(**{_step(pipe, "simulate"): "passthrough"})
-    row = _base_row(task, network, protocol, len(train), len(val))
+    Returns
+    -------
+    row : dict
+        The trial's row of ``trials.csv``.
+    details : dict or None
+        With ``task.details``, the fit's status, training curve and
+        predictions (for the figures).
+    """
+    row = task.row(network, task.protocol, len(train), len(val))
     row.update({k: float(v) for k, v in params.items()})
-    for t, v in zip(TARGETS, _rmse(val, train.mean(axis=0))):
+    for t, v in zip(TARGETS, rmse(val, train.mean(axis=0))):
         row[f"mean_val_rmse_{t}"] = float(v)
-    try:
-        pipe.fit(F_train, train)
-        pred_train, pred_val = pipe.predict(F_train), pipe.predict(F_val)
-    except (ValueError, FloatingPointError) as exc:
-        # A fit the study cannot use is a result, not a crash.
-        row["error"] = str(exc).splitlines()[0][:200]
+    fit = fit_and_score(task, network, params, F_train, train, {"val": F_val})
+    if fit.error:
+        row["error"] = fit.error
         return row, None
-    net = fitted_network(pipe)
-    scale = getattr(getattr(pipe, "transformer_", None), "scale_", np.ones(2))
-    curve = np.asarray(net.rmse_curve_) * scale
-    row.update(
-        error="",
-        n_iter=int(net.n_iter_),
-        diverged=bool(net.diverged_),
-        collapsed_mass=bool(net.collapsed_outputs_[0]),
-        collapsed_inertia=bool(net.collapsed_outputs_[1]),
-    )
+    pred_train, pred_val = fit.predictions["train"], fit.predictions["val"]
+    row.update(fit.status())
     sd = train.std(axis=0)
     for j, t in enumerate(TARGETS):
-        row[f"train_rmse_{t}"] = float(_rmse(train[:, j], pred_train[:, j]))
-        row[f"val_rmse_{t}"] = float(_rmse(val[:, j], pred_val[:, j]))
-        for e in epoch_checkpoints(task["epochs"]):
+        row[f"train_rmse_{t}"] = float(rmse(train[:, j], pred_train[:, j]))
+        row[f"val_rmse_{t}"] = float(rmse(val[:, j], pred_val[:, j]))
+        for e in epoch_checkpoints(task.epochs):
             # A fit that stopped before epoch e keeps its last value.
-            row[f"train_rmse_{t}_epoch_{e}"] = float(curve[min(e, len(curve)) - 1, j])
+            row[f"train_rmse_{t}_epoch_{e}"] = float(
+                fit.curve[min(e, len(fit.curve)) - 1, j]
+            )
         # Convergence: the first epoch with a training R^2 of 0.99.
-        hits = np.flatnonzero(curve[:, j] <= 0.1 * sd[j])
+        hits = np.flatnonzero(fit.curve[:, j] <= 0.1 * sd[j])
         row[f"epochs_to_r2_99_{t}"] = int(hits[0]) + 1 if hits.size else np.nan
-    details = None
-    if task["details"]:
-        details = {
-            "status": {
-                "n_iter": int(net.n_iter_),
-                "max_iter": int(task["epochs"]),
-                "diverged": bool(net.diverged_),
-                "collapsed": [bool(v) for v in net.collapsed_outputs_],
-            },
-            "rmse_curve": curve.tolist(),
-            "train": train.tolist(),
-            "pred_train": pred_train.tolist(),
-            "val": val.tolist(),
-            "pred_val": pred_val.tolist(),
-        }
-    return row, details
+    if not task.details:
+        return row, None
+    return row, {
+        "status": {
+            "n_iter": fit.n_iter,
+            "max_iter": int(task.epochs),
+            "diverged": fit.diverged,
+            "collapsed": list(fit.collapsed),
+        },
+        "rmse_curve": fit.curve.tolist(),
+        "train": train.tolist(),
+        "pred_train": pred_train.tolist(),
+        "val": val.tolist(),
+        "pred_val": pred_val.tolist(),
+    }
 
 
-def _step(pipe, name):
-    return f"regressor__{name}" if hasattr(pipe, "regressor") else name
+def run_fit(task):
+    """Runner of the ``"random"``, ``"50/21"`` and ``"learning"`` tasks.
+
+    ``task.data`` holds ``train`` and ``val`` (robots) and ``F_train`` and
+    ``F_val`` (their features).
+
+    Returns
+    -------
+    rows : list of dict
+        The one row of the task's network.
+    details : dict or None
+        See :func:`network_row`.
+    """
+    d = task.data
+    row, details = network_row(
+        task, task.network, task.params, d["train"], d["val"], d["F_train"], d["F_val"]
+    )
+    return [row], details
 
 
-def _noise_trial(task):
-    pool, tr, va = task["pool"], task["train_index"], task["val_index"]
+def run_noise(task):
+    """Runner of the ``"noise"`` tasks: both networks, then least squares.
+
+    ``task.data`` holds ``pool`` (robots) and ``train_index`` and
+    ``val_index`` into it; ``task.params`` one dict per network.
+
+    Returns
+    -------
+    rows : list of dict
+        QANN's, CANN's, then one per :data:`LEAST_SQUARES` variant.
+    details : None
+    """
+    pool, tr, va = task.data["pool"], task.data["train_index"], task.data["val_index"]
     # One simulation of the pool with this trial's noise: the networks'
     # features and least squares' logs are the same measurements.
     result = simulate(
         pool[:, 0],
         pool[:, 1],
-        noise_std=task["noise_mm"] / 1000,
-        random_state=task["seed"],
+        noise_std=task.noise_mm / 1000,
+        random_state=task.seed,
     )
     F = result.features
-    rows = []
-    for network in ("QANN", "CANN"):
-        row, _ = fit_network(
-            task,
-            network,
-            task["protocol"],
-            task["params"][network],
-            pool[tr],
-            pool[va],
-            F[tr],
-            F[va],
-        )
-        rows.append(row)
-    rows += _least_squares_rows(task, result)
-    return rows, None
+    rows = [
+        network_row(task, n, task.params[n], pool[tr], pool[va], F[tr], F[va])[0]
+        for n in NETWORKS
+    ]
+    return rows + _least_squares_rows(task, result), None
 
 
 def _least_squares_rows(task, result):
     """One row per least-squares variant, on the validation robots' logs."""
-    pool, tr, va = task["pool"], task["train_index"], task["val_index"]
-    window, order = least_squares_window(task["noise_mm"])
-    floor = _rmse(pool[va], pool[tr].mean(0))
+    pool, tr, va = task.data["pool"], task.data["train_index"], task.data["val_index"]
+    window, order = smoothing_window(task.noise_mm, 1 / result.dt)
+    floor = rmse(pool[va], pool[tr].mean(0))
     rows = []
     for network, (forces, _) in LEAST_SQUARES.items():
         est = identify_least_squares(
             result, window_length=window, polyorder=order, forces=forces
         )
         pred = np.column_stack([est.mass, est.inertia])[va]
-        row = _base_row(task, network, "-", 0, len(va))
+        row = task.row(network, "-", 0, len(va))
         row.update(error="", window_length=window, forces=forces)
-        for t, v, f in zip(TARGETS, _rmse(pool[va], pred), floor):
+        for t, v, f in zip(TARGETS, rmse(pool[va], pred), floor):
             row[f"val_rmse_{t}"] = float(v)
             row[f"mean_val_rmse_{t}"] = float(f)
         rows.append(row)
     return rows
-
-
-def run_task(task):
-    """Fit and score one trial task; returns its record (a JSON-able dict)."""
-    start = time.perf_counter()
-    # One BLAS thread per fit: no oversubscription under joblib, and the
-    # same floating-point results whatever n_jobs is.
-    with threadpool_limits(1), warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        if task["kind"] == "noise":
-            rows, details = _noise_trial(task)
-        elif task["kind"] == "robustness":
-            # Imported here: the section builds on this module's helpers.
-            from ._robustness import robustness_trial
-
-            rows, details = robustness_trial(task)
-        else:
-            row, details = fit_network(
-                task,
-                task["network"],
-                task["protocol"],
-                task["params"],
-                task["train"],
-                task["val"],
-                task["F_train"],
-                task["F_val"],
-            )
-            rows = [row]
-    return {
-        "key": task["key"],
-        "rows": rows,
-        "details": details,
-        "seconds": time.perf_counter() - start,
-    }
-
-
-class RecordStore:
-    """Finished work as one JSON file per record, each written atomically."""
-
-    def __init__(self, folder):
-        self.folder = os.fspath(folder)
-
-    def path(self, key):
-        return os.path.join(self.folder, f"{key}.json")
-
-    def has(self, key):
-        return os.path.exists(self.path(key))
-
-    def load(self, key):
-        with open(self.path(key)) as f:
-            return json.load(f)
-
-    def save(self, key, record):
-        os.makedirs(self.folder, exist_ok=True)
-        write_atomic(self.path(key), json.dumps(_jsonable(record)))
-
-
-def write_atomic(path, text):
-    """Write ``text`` to ``path`` so that readers see all of it or nothing."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())  # on disk before it replaces the old file
-        os.chmod(tmp, 0o644)  # mkstemp's 0o600 is for secrets, not results
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    return obj

@@ -118,3 +118,35 @@ def test_python_dash_m_has_the_study_command():
         "--fresh",
     ):
         assert option in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("setting", "flag"),
+    [("n_trials", "--trials"), ("noise_mm", "--noise"), ("scheduler", "--scheduler")],
+)
+def test_a_study_error_names_the_option_of_its_setting(
+    setting, flag, monkeypatch, capsys
+):
+    from sklearn_qann.study import StudyError
+
+    def refuse(*args, **kwargs):
+        raise StudyError(f"{setting} is bad", setting=setting)
+
+    monkeypatch.setattr(_cli, "run_study", refuse)
+    with pytest.raises(SystemExit) as info:
+        main(["study"])
+    assert info.value.code == 2
+    assert capsys.readouterr().err == (
+        f"sklearn-qann study: error: argument {flag}: {setting} is bad\n"
+    )
+
+
+def test_a_study_error_of_no_one_setting_is_shown_as_it_is(monkeypatch, capsys):
+    from sklearn_qann.study import StudyError
+
+    monkeypatch.setattr(
+        _cli, "run_study", lambda *a, **k: (_ for _ in ()).throw(StudyError("busy"))
+    )
+    with pytest.raises(SystemExit):
+        main(["study"])
+    assert capsys.readouterr().err == "sklearn-qann study: error: busy\n"

@@ -17,11 +17,11 @@ from sklearn_qann import PSOSearchCV, QANNRegressor
 from sklearn_qann.robot import CarLikeRobotSimulator
 from sklearn_qann.study import default_search_space, make_identification_pipeline
 from sklearn_qann.study._pipeline import fitted_network
-from sklearn_qann.study._trials import draw_robots
+from sklearn_qann.study._trials import draw_parameters
 
 pytestmark = pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 
-P = draw_robots(90, random_state=0)
+P = draw_parameters(90, random_state=0)
 
 
 @pytest.mark.parametrize("protocol", ["standardised", "paper"])
@@ -67,7 +67,7 @@ def test_defaults_follow_the_protocol():
 
 
 def test_the_standardised_pipeline_learns_both_targets():
-    P_train, P_val = draw_robots(200, 1), draw_robots(60, 2)
+    P_train, P_val = draw_parameters(200, 1), draw_parameters(60, 2)
     pipe = make_identification_pipeline("CANN", max_iter=500, random_state=0)
     pipe.fit(P_train, P_train)
     rmse = np.sqrt(((pipe.predict(P_val) - P_val) ** 2).mean(axis=0))

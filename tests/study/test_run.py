@@ -12,11 +12,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sklearn_qann.study import StudyError, run_study
-from sklearn_qann.study import _run as run_module
+from sklearn_qann.study import StudyError, _execute, run_study
 from sklearn_qann.study._config import make_settings
+from sklearn_qann.study._execute import run_task
 from sklearn_qann.study._robustness import CONDITIONS, plan_robustness
-from sklearn_qann.study._trials import plan_data, plan_trials, run_task
+from sklearn_qann.study._tasks import SearchKey
+from sklearn_qann.study._trials import plan_data, plan_trials
 
 TINY = dict(
     n_train=30,
@@ -272,10 +273,11 @@ def test_a_multi_split_fitness_adds_its_section_to_a_finished_folder(tiny, tmp_p
     )
     added = more.trials[more.trials.split == label]
     assert len(added) == 3 * 2 and set(added.protocol) == {"paper"}
-    assert set(more.split_searches) == {"QANN", "CANN"}
+    split_searches = {k.network: s for k, s in more.searches.items() if k.splits > 1}
+    assert set(split_searches) == {"QANN", "CANN"}
     assert (copy / "cv_results" / "paper_QANN_splits2.csv").exists()
-    record = more.split_searches["QANN"]
-    assert record["splits"] == 2
+    record = more.searches[SearchKey("paper", "QANN", 2)]
+    assert record["splits"] == 2 and record is split_searches["QANN"]
     cv = pd.read_csv(copy / "cv_results" / "paper_QANN_splits2.csv")
     assert {"split0_test_score", "split1_test_score"} <= set(cv.columns)
     md = (copy / "report.md").read_text()
@@ -301,8 +303,8 @@ def test_our_swarm_stops_when_converged_and_the_papers_runs_all_steps(tmp_path):
         },
     )
     for network in ("QANN", "CANN"):
-        paper = result.searches[("paper", network)]
-        ours = result.searches[("standardised", network)]
+        paper = result.searches[SearchKey("paper", network)]
+        ours = result.searches[SearchKey("standardised", network)]
         assert paper["n_steps"] == 6 and not paper["stopped_early"]
         assert ours["n_steps"] == 3 and ours["stopped_early"]
         # The paper's gd swarm trains in float32; L-BFGS keeps float64.
@@ -363,12 +365,12 @@ def test_a_folder_from_before_the_robustness_section_resumes(tiny, tmp_path):
     (old / "trials.csv").unlink()
 
     def only_robustness(task):
-        assert task["kind"] == "robustness", "a finished trial was refitted"
+        assert task.kind == "robustness", "a finished trial was refitted"
         return run_task(task)
 
     lines = []
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(run_module, "run_task", only_robustness)
+        mp.setattr(_execute, "run_task", only_robustness)
         run_study(out=old, echo=lines.append, **{**TINY, "progress": True})
     for name in ("trials.csv", "config.json"):
         assert (old / name).read_bytes() == (out / name).read_bytes(), name
@@ -378,7 +380,8 @@ def test_a_folder_from_before_the_robustness_section_resumes(tiny, tmp_path):
 
 def test_randomised_training_is_robust_to_the_mismatch_as_physics_says():
     settings = make_settings(
-        robustness_robots=[60, 30], robustness_trials=1, epochs=200, seed=0
+        "quick",
+        {"robustness_robots": [60, 30], "robustness_trials": 1, "epochs": 200},
     )
     rows = [
         row for task in plan_robustness(settings, {}) for row in run_task(task)["rows"]
@@ -416,7 +419,7 @@ def test_rerun_skips_finished_work_and_writes_identical_files(tiny, monkeypatch)
     def boom(*args, **kwargs):
         raise AssertionError("a finished trial was refitted")
 
-    monkeypatch.setattr(run_module, "run_task", boom)
+    monkeypatch.setattr(_execute, "run_task", boom)
     run_study(out=out, **TINY)
     assert _files(out) == before
 
@@ -459,25 +462,25 @@ def test_an_output_path_that_is_a_file_is_refused_and_nothing_written(tmp_path):
 
 
 def test_diverging_fits_under_the_paper_protocol_are_recorded():
-    settings = {
-        "n_train": 20,
-        "n_val": 10,
-        "n_trials": 1,
-        "epochs": 300,
-        "seed": 0,
-        "protocols": ["paper"],
-        "noise_mm": [0.0],
-        "noise_trials": 1,
-        "learning_sizes": [20],
-        "learning_trials": 0,
-        "search_splits": 0,
-    }
+    settings = make_settings(
+        "quick",
+        {
+            "n_train": 20,
+            "n_val": 10,
+            "n_trials": 1,
+            "epochs": 300,
+            "protocols": ["paper"],
+            "noise_mm": [0.0],
+            "learning_sizes": [20],
+            "learning_trials": 0,
+        },
+    )
     data = plan_data(settings)
     tuned = {
-        ("paper", "QANN"): {"learning_rate_init": 5.0},
-        ("paper", "CANN"): {"learning_rate_init": 5.0},
+        SearchKey("paper", "QANN"): {"learning_rate_init": 5.0},
+        SearchKey("paper", "CANN"): {"learning_rate_init": 5.0},
     }
-    tasks = [t for t in plan_trials(settings, data, tuned) if t["kind"] == "random"]
+    tasks = [t for t in plan_trials(settings, data, tuned) if t.kind == "random"]
     rows = [run_task(t)["rows"][0] for t in tasks]
     assert len(rows) == 2
     for row in rows:
