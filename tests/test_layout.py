@@ -198,3 +198,37 @@ def test_parts_use_each_others_public_faces_only(part):
 @pytest.mark.parametrize("module", SHARED)
 def test_shared_modules_import_nothing_of_the_package(module):
     assert not import_edges(MODULES[module])
+
+
+def code_lines(node, lines):
+    """Lines of code of a function: no docstring, blank or comment lines."""
+    body = node.body
+    doc = None
+    first = body[0] if body else None
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+        if isinstance(first.value.value, str):
+            doc = range(first.lineno, first.end_lineno + 1)
+    count = 0
+    for number in range(node.lineno, node.end_lineno + 1):
+        text = lines[number - 1].strip()
+        if text and not text.startswith("#") and not (doc and number in doc):
+            count += 1
+    return count
+
+
+def is_kernel(node):
+    """A numba-compiled kernel: its loops are written out on purpose."""
+    names = {ast.unparse(d).split("(")[0].split(".")[-1] for d in node.decorator_list}
+    return bool(names & {"njit", "jit", "vectorize", "guvectorize"})
+
+
+def test_functions_fit_on_a_screen():
+    long = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        source = path.read_text()
+        lines = source.splitlines()
+        for node in ast.walk(ast.parse(source)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                if not is_kernel(node) and code_lines(node, lines) > 120:
+                    long.append(f"{path.relative_to(PACKAGE)}:{node.name}")
+    assert not long, long
