@@ -26,13 +26,12 @@ from sklearn_qann.robot import (
     CarLikeRobotSimulator,
     PDController,
     RobotParams,
-    _simulator,
     default_path,
     identify_least_squares,
     simulate,
 )
+from sklearn_qann.robot._batch import _initial_state, _reference_tables
 from sklearn_qann.robot._dynamics import plant_rhs
-from sklearn_qann.robot._simulator import _initial_state, _reference_tables
 
 
 def robots(n, seed=0):
@@ -70,14 +69,10 @@ def ivp_features(mass, inertia, dt=0.01, n_ck=20, **ivp_kw):
 
 
 def _transform(sim, X, compiled):
-    """``sim.transform(X)`` with PDController's compiled loop on or off."""
-    saved, _simulator._COMPILED_LOOP = _simulator._COMPILED_LOOP, compiled
-    try:
-        t0 = time.perf_counter()
-        F = sim.transform(X)
-        return F, time.perf_counter() - t0
-    finally:
-        _simulator._COMPILED_LOOP = saved
+    """``sim.transform(X)`` on PDController's compiled loop or the NumPy batch."""
+    t0 = time.perf_counter()
+    F = sim._transform(X, compiled=compiled)
+    return F, time.perf_counter() - t0
 
 
 def speed(repeats, n_ivp):

@@ -25,6 +25,7 @@ from ..robot import (
     Path,
     PDController,
     RobotParams,
+    default_path,
     param_descriptions,
 )
 
@@ -79,15 +80,8 @@ class ConfigError(ValueError):
 
 
 def _default_segments():
-    path = _default_path()
+    path = default_path()
     return path.segments, {k: getattr(path, k) for k in _PATH_OPTIONS}
-
-
-@lru_cache(maxsize=1)
-def _default_path():
-    from ..robot import default_path
-
-    return default_path()
 
 
 @dataclass(frozen=True)
@@ -252,10 +246,10 @@ class RobotConfig:
 def _build_path(segments, path_options):
     # Cached by value: a frozen config rebuilds the same path for free.
     options = dict(path_options)
-    if segments == _default_path().segments and options == {
-        k: getattr(_default_path(), k) for k in _PATH_OPTIONS
+    if segments == default_path().segments and options == {
+        k: getattr(default_path(), k) for k in _PATH_OPTIONS
     }:
-        return _default_path()
+        return default_path()
     return Path(segments, **options)
 
 

@@ -5,8 +5,7 @@ from dataclasses import fields
 import numpy as np
 import pandas as pd
 
-from ..robot import PDController, RobotParams
-from ..robot._simulator import _reference_tables
+from ..robot import PDController, RobotParams, reference_steps
 
 __all__ = ["reference_run", "reference_csv"]
 
@@ -35,7 +34,7 @@ def reference_run(config):
     (['t', 'x', 'y', 'heading', 'speed'], 11.6)
     """
     path = config.make_path()
-    n_steps, _ = _reference_tables(path, config.dt, config.n_checkpoints)
+    n_steps = reference_steps(path, config.dt, config.n_checkpoints)
     t = np.arange(n_steps + 1) * config.dt
     ref = path.evaluate(t)
     return pd.DataFrame(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import warnings
 from numbers import Integral, Real
 
@@ -20,7 +19,7 @@ from sklearn.utils.validation import (
     validate_data,
 )
 
-from . import _fused, _population_cache
+from . import _fused, _prefit
 from ._activations import ACTIVATIONS, get_activation
 from ._network import Network, init_params, loss_and_gradients, predict
 from ._population import train_population
@@ -38,8 +37,6 @@ from ._solvers import (
 PAPER_LEARNING_RATES = {"CANN": 0.0050233, "QANN": 0.0091494}
 
 _FIRST_ORDER = ("gd", "sgd", "adam")
-#: Constructor parameter names by class (see ``_get_param_names``).
-_PARAM_NAMES: dict = {}
 
 
 def _first_order_solver(estimator):
@@ -94,15 +91,46 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         "engine": [StrOptions({"auto", "fused", "numpy"})],
     }
 
-    @classmethod
-    def _get_param_names(cls):
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
         # scikit-learn reads the names from the signature of __init__ on every
         # get_params (about 0.3 ms), and clone, set_params and a swarm step's
-        # fits call it a dozen times a candidate; a class's names never change.
-        names = _PARAM_NAMES.get(cls)
-        if names is None:
-            names = _PARAM_NAMES[cls] = super()._get_param_names()
-        return names
+        # fits call it a dozen times a candidate; a class's names never change,
+        # so each class reads its own once, here. None where scikit-learn
+        # refuses the signature: get_params then raises its error as usual.
+        try:
+            names = tuple(super()._get_param_names())
+        except RuntimeError:
+            names = None
+        cls._param_names = names
+
+    @classmethod
+    def _get_param_names(cls):
+        names = cls.__dict__.get("_param_names")
+        return super()._get_param_names() if names is None else list(names)
+
+    def set_params(self, **params):
+        """Set the parameters of this estimator.
+
+        As scikit-learn's ``set_params``, and one private entry:
+        ``_prefit``, a candidate's fits trained ahead by
+        :meth:`prefit_population`, which it keeps for the next ``fit`` (that
+        fit restores the one trained on its data, if its parameters and data
+        are those of the population; see :meth:`prefit_population`).
+
+        Parameters
+        ----------
+        **params : dict
+            Estimator parameters.
+
+        Returns
+        -------
+        self : estimator instance
+        """
+        if _prefit.PARAM in params:
+            params = dict(params)
+            setattr(self, _prefit.ATTRIBUTE, params.pop(_prefit.PARAM))
+        return super().set_params(**params)
 
     def __init__(
         self,
@@ -247,6 +275,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         )
 
     def _fit(self, X, y, sample_weight, incremental):
+        # Fits a population trained for this clone (set_params(_prefit=...)):
+        # taken by this fit, whatever it does with them.
+        prefit_fits = self.__dict__.pop(_prefit.ATTRIBUTE, None)
         fitted = hasattr(self, "coefs_")
         reset = not ((incremental or self.warm_start) and fitted)
         X, Y, sample_weight = self._validated(X, y, sample_weight, reset)
@@ -277,7 +308,9 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         early_stopping = self.early_stopping and self.solver != "lbfgs"
         kernel = self._kernel(network, X.dtype)
         loss_fn = loss_and_gradients if kernel is None else kernel.loss_and_gradients
-        prefit = _population_cache.lookup(self, X, Y, sample_weight) if reset else None
+        prefit = None
+        if reset and prefit_fits is not None:
+            prefit = prefit_fits.restore(self, X, Y, sample_weight)
         if early_stopping:
             X, Y, sample_weight, validation = self._validation_split(
                 X, Y, sample_weight, rng
@@ -391,39 +424,63 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         >>> [f.n_iter_ for f in fits]
         [50, 50]
         """
-        with self.prefit_population(candidate_params, [(X, y)], n_jobs=n_jobs):
-            return [clone(self).set_params(**p).fit(X, y) for p in candidate_params]
+        fit_params = self.prefit_population(candidate_params, [(X, y)], n_jobs=n_jobs)
+        return [clone(self).set_params(**p).fit(X, y) for p in fit_params]
 
-    @contextlib.contextmanager
     def prefit_population(self, candidate_params, datasets, *, n_jobs=None):
-        """Train a population ahead of the clones' ``fit`` calls.
+        """Train a population ahead of the clones' fits, on every dataset.
 
-        Inside this context, ``fit`` of a clone of this estimator with one of
-        ``candidate_params`` on one of ``datasets`` returns the fit the
-        population trained (same parameters and the same data to the byte,
-        else it trains as usual). :class:`~sklearn_qann.PSOSearchCV` opens
-        it around each swarm step, for each of its training folds.
+        Returns each candidate's parameters with, where the population
+        trained it, its fits under the private parameter ``_prefit``. The
+        fit of ``clone(self).set_params(**fit_params[i])`` on one of
+        ``datasets`` then restores the fit trained for it there instead of
+        training again (if its parameters are still those and the data is
+        the same to the byte; else it trains as usual), and takes the fits
+        off the clone: nothing is kept anywhere else, so the parameters
+        may be fitted in any thread or process, in any order.
+        :class:`~sklearn_qann.PSOSearchCV` calls it at each swarm step with
+        its training folds and cross-validates the returned parameters
+        (its ``cv_results_`` show the candidates' own).
 
         Parameters
         ----------
         candidate_params : list of dict
+            Parameters set on each clone.
         datasets : list of (X, y)
+            The data the clones will be fitted on, e.g. the training folds.
         n_jobs : int, default=None
-            Threads training the population.
+            Threads training the population (None: 1, -1: all cores).
 
-        Yields
-        ------
-        n_prefit : int
-            How many (candidate, dataset) fits were trained ahead.
+        Returns
+        -------
+        fit_params : list of dict
+            In the order of ``candidate_params``: each one's parameters, with
+            ``"_prefit"`` added for those the population trained (the
+            configurations of :meth:`supports_population`, on a network the
+            fused kernels handle).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from sklearn.base import clone
+        >>> from sklearn_qann import QANNRegressor
+        >>> rng = np.random.default_rng(0)
+        >>> X = rng.normal(size=(100, 4)); y = X[:, 0] - X[:, 1] ** 2
+        >>> net = QANNRegressor(max_iter=50, tol=0, random_state=0)
+        >>> fit_params = net.prefit_population([{"alpha": 0.1}], [(X, y)])
+        >>> sorted(fit_params[0])
+        ['_prefit', 'alpha']
+        >>> clone(net).set_params(**fit_params[0]).fit(X, y).n_iter_  # restored
+        50
         """
-        keys = []
-        try:
-            keys = _population_cache.store(
-                self._population_fits(candidate_params, datasets, n_jobs)
-            )
-            yield len(keys)
-        finally:
-            _population_cache.release(keys)
+        keys, trained = self._population_fits(candidate_params, datasets, n_jobs)
+        fit_params = []
+        for params, key in zip(candidate_params, keys):
+            if key in trained:
+                fits = _prefit.PrefitFits(key, trained[key])
+                params = {**params, _prefit.PARAM: fits}
+            fit_params.append(params)
+        return fit_params
 
     def supports_population(self):
         """Whether :meth:`fit_population` trains this configuration as a population.
@@ -444,18 +501,23 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
         )
 
     def _population_fits(self, candidate_params, datasets, n_jobs):
-        groups = {}
+        """Each candidate's ``params_key`` (None if it cannot be a member) and
+        ``{params_key: {data digest: fit}}`` of those trained."""
+        groups, keys = {}, []
         for params in candidate_params:
             est = clone(self).set_params(**params)
             if not est.supports_population():
+                keys.append(None)
                 continue
-            shared = _population_cache.params_key(
+            keys.append(_prefit.params_key(est))
+            shared = _prefit.params_key(
                 clone(est).set_params(learning_rate_init=1.0, alpha=0.0)
             )
-            groups.setdefault(shared, []).append(est)
+            groups.setdefault(shared, []).append((est, keys[-1]))
         n_threads = max(1, effective_n_jobs(n_jobs))
-        entries = {}
-        for members in groups.values():
+        trained = {}
+        for group in groups.values():
+            members = [est for est, _ in group]
             lead = members[0]
             for X, y in datasets:
                 X, Y, _ = lead._validated(X, y, None, reset=True)
@@ -480,9 +542,10 @@ class _BaseQuantumMLP(RegressorMixin, BaseEstimator):
                         lead._config(X.shape[0]),
                         n_threads=n_threads,
                     )
-                for m, result in zip(members, results):
-                    entries[_population_cache.key(m, X, Y, None)] = result
-        return entries
+                data = _prefit.digest(X, Y, None)
+                for (_, key), result in zip(group, results):
+                    trained.setdefault(key, {})[data] = result
+        return keys, trained
 
     def _validated(self, X, y, sample_weight, reset):
         """X, Y (2-D) and sample_weight as ``fit`` trains on them."""

@@ -202,7 +202,31 @@ class TrainConfig:
 
 @dataclass
 class TrainHistory:
-    """What a run records; kept across ``warm_start`` and ``partial_fit`` calls."""
+    """What a training run records; kept across ``warm_start`` and ``partial_fit``.
+
+    The networks' ``loss_curve_``, ``best_loss_``, ``n_iter_`` and their
+    kin are read from it; identifier files store it as data.
+
+    Attributes
+    ----------
+    loss_curve, rmse_curve, validation_scores : list of float
+        One entry per epoch (``validation_scores`` with early stopping).
+    best_loss, best_validation_score : float
+    no_improvement_count, n_iter, t : int
+        Epochs without improvement, epochs run, samples seen.
+    diverged_epoch : int or None
+        The epoch the loss blew up at, if it did.
+    reference_loss : float or None
+        The first loss seen (the blow-up test's reference).
+    best_params : tuple or None
+        The weights at the best validation score, with early stopping.
+
+    Examples
+    --------
+    >>> from sklearn_qann import TrainHistory
+    >>> TrainHistory().n_iter
+    0
+    """
 
     loss_curve: list = field(default_factory=list)
     rmse_curve: list = field(default_factory=list)

@@ -18,7 +18,12 @@ from ._logs import LogError, read_log, write_log
 from ._params import ZERO_ALLOWED, RobotParams, param_descriptions, param_units
 from ._poses import ClosedLoopRun
 from ._profile import log_from_simulation, log_profiles, tracking_error_profile
-from ._simulator import CarLikeRobotSimulator, SimulationResult, simulate
+from ._simulator import (
+    CarLikeRobotSimulator,
+    SimulationResult,
+    reference_steps,
+    simulate,
+)
 from ._trajectories import Arc, FigureEight, LaneChange, Line, Path, default_path
 
 __all__ = [
@@ -48,6 +53,7 @@ __all__ = [
     "param_descriptions",
     "param_units",
     "read_log",
+    "reference_steps",
     "simulate",
     "smoothing_window",
     "start_offset",

@@ -1,9 +1,9 @@
 """The pieces of a batch simulation that do not integrate: checks, grids, noise.
 
-Split from :mod:`~sklearn_qann.robot._simulator` (which imports every name
-here): the validation of per-robot constants, the reference tables of the
-path, the initial states, the running per-window error sums, the per-robot
-noise streams and the detection of lost robots.
+Split from :mod:`~sklearn_qann.robot._simulator`, which uses them (import
+them from here): the validation of per-robot constants, the reference
+tables of the path, the initial states, the running per-window error sums,
+the per-robot noise streams and the detection of lost robots.
 """
 
 from numbers import Integral
@@ -162,7 +162,8 @@ def check_columns(names, what="X"):
     return [c for c in FIELD_NAMES if c in names]
 
 
-def _reference_tables(path, dt, n_checkpoints):
+def _n_steps(path, dt, n_checkpoints):
+    """The run's steps: the path's duration rounded up to whole windows."""
     n_steps = n_checkpoints * int(np.ceil(path.duration / (dt * n_checkpoints) - 1e-9))
     if n_steps * dt > path.duration + 1.0:
         # Rounding up to whole windows must stay on the path's short extension.
@@ -171,6 +172,12 @@ def _reference_tables(path, dt, n_checkpoints):
             f"{n_steps * dt:.3f} s, more than 1 s beyond the path's duration "
             f"{path.duration:.3f} s; use a smaller dt or fewer checkpoints."
         )
+    return n_steps
+
+
+def _reference_tables(path, dt, n_checkpoints):
+    """``(n_steps, ref)``: the run's steps and the path at every half step."""
+    n_steps = _n_steps(path, dt, n_checkpoints)
     ref = path.evaluate(np.arange(2 * n_steps + 1) * (0.5 * dt))
     ref["cos"], ref["sin"] = np.cos(ref["psi"]), np.sin(ref["psi"])
     return n_steps, ref

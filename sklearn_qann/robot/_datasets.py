@@ -6,8 +6,9 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.utils import Bunch, check_random_state
 
+from ._batch import PARAM_NAMES
 from ._params import FIELD_NAMES, ZERO_ALLOWED
-from ._simulator import PARAM_NAMES, CarLikeRobotSimulator
+from ._simulator import CarLikeRobotSimulator
 
 __all__ = ["draw_robots", "make_robot_dataset", "make_paper_splits"]
 

@@ -80,8 +80,11 @@ class ClosedLoopRun:
         """The run's length in s (the last grid time)."""
         return float(self.time[-1])
 
-    def poses(self, mass, inertia, constants=None):
+    def poses(self, mass, inertia, constants=None, *, _compiled=True):
         """The true poses of robots on the grid :attr:`time`.
+
+        The private ``_compiled=False`` takes the NumPy batch for a
+        :class:`PDController` too (the tests' reference: the same bits).
 
         Parameters
         ----------
@@ -105,7 +108,7 @@ class ClosedLoopRun:
         """
         table = robot_table(self.params, check_constants(mass, inertia, constants))
         n_steps = self._tables[0]
-        if _runs_compiled(self.controller):
+        if _runs_compiled(self.controller, _compiled):
             states = _integrate_compiled(
                 table,
                 self._tables,

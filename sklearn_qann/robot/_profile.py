@@ -61,20 +61,10 @@ import pandas as pd
 from sklearn.utils import check_random_state
 
 from ._batch import robot_table
-from ._features import (  # noqa: F401 - _interp_matrix's historical home is here
-    WindowPlan,
-    _interp_matrix,
-    _window_weights,
-    check_features,
-)
+from ._features import WindowPlan, _window_weights, check_features
 from ._logs import _check_log, _fail, _source
-from ._simulator import (
-    SimulationResult,
-    _cached_default_path,
-    _check_scalar,
-    _reference_tables,
-)
-from ._trajectories import Path
+from ._simulator import SimulationResult, _check_scalar, reference_steps
+from ._trajectories import Path, default_path
 
 __all__ = ["log_from_simulation", "log_profiles", "tracking_error_profile"]
 
@@ -386,8 +376,8 @@ def tracking_error_profile(
             "missing column 'heading' (rad): features='rich' needs the measured "
             f"heading; the log has {list(map(str, log.columns))}.",
         )
-    path = _cached_default_path() if path is None else path
-    n_steps, _ = _reference_tables(path, dt, n_checkpoints)
+    path = default_path() if path is None else path
+    n_steps = reference_steps(path, dt, n_checkpoints)
     end = n_steps * dt
     t = columns["t"] - columns["t"][0]
     spacing = float(np.median(np.diff(t))) if t.size > 1 else 0.0

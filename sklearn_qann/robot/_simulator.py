@@ -36,7 +36,6 @@ bit, in any batch, chunk or worker.
 """
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 from numbers import Integral, Real
 
 import numpy as np
@@ -47,19 +46,17 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import _check_feature_names_in, validate_data
 
 from ._actuators import rk4_lagged
-from ._batch import (  # noqa: F401 - the helpers' historical home is here
+from ._batch import (
     _REF_KEYS,
-    CONSTANT_NAMES,
     PARAM_NAMES,
     _check_divergence,
     _ErrorWindows,
-    _initial_state,
     _initial_states,
     _n_state,
+    _n_steps,
     _noise_entropy,
     _reference_tables,
     _robot_noise,
-    _rows,
     check_columns,
     check_constants,
     check_table_values,
@@ -73,12 +70,7 @@ from ._integrate import rk4_batch
 from ._params import RobotParams, RobotTable
 from ._trajectories import Path, default_path
 
-__all__ = ["SimulationResult", "simulate", "CarLikeRobotSimulator"]
-
-
-@lru_cache(maxsize=1)
-def _cached_default_path():
-    return default_path()  # immutable, so sharing one instance is safe
+__all__ = ["SimulationResult", "simulate", "reference_steps", "CarLikeRobotSimulator"]
 
 
 @dataclass
@@ -195,14 +187,12 @@ def _integrate(table, tables, controller, dt, observe):
             rk4_batch(rhs, y0, n_steps, dt, observe)
 
 
-#: Whether PDController's loop runs compiled (``_closed_loop``); the tests
-#: switch it off for their NumPy references.
-_COMPILED_LOOP = True
-
-
-def _runs_compiled(controller):
-    # A subclass may change the control law, which the compiled loop fixes.
-    return _COMPILED_LOOP and type(controller) is PDController
+def _runs_compiled(controller, compiled):
+    """Whether the compiled loop (``_closed_loop``) integrates: asked for
+    (``compiled``, True on every public route; the tests pass False for their
+    NumPy references) and PDController's own law, which the compiled loop
+    fixes (a subclass may change it)."""
+    return bool(compiled) and type(controller) is PDController
 
 
 def _integrate_compiled(table, tables, controller, dt, per_window, noise, record):
@@ -246,8 +236,13 @@ def _features_chunk(
     entropy,
     max_tracking_error,
     features="paper",
+    compiled=True,
 ):
-    """The features of one chunk of robots, in memory O(chunk), not O(trajectory)."""
+    """The features of one chunk of robots, in memory O(chunk), not O(trajectory).
+
+    ``compiled``: the compiled loop for a :class:`PDController` (True, every
+    public route) or the NumPy batch (False), the same features to the bit.
+    """
     if features == "rich":
         return _rich_chunk(
             table,
@@ -260,6 +255,7 @@ def _features_chunk(
             noise_std=noise_std,
             entropy=entropy,
             max_tracking_error=max_tracking_error,
+            compiled=compiled,
         )
     tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
     noise = None
@@ -268,7 +264,7 @@ def _features_chunk(
             entropy, table.mass, table.inertia, n_steps + 1, noise_std
         )
     windows = _ErrorWindows(n_steps, ref, n_checkpoints, table.n, noise)
-    if _runs_compiled(controller):
+    if _runs_compiled(controller, compiled):
         windows.sums, windows.worst, _ = _integrate_compiled(
             table, tables, controller, dt, windows.per_window, noise, False
         )
@@ -299,15 +295,17 @@ def _rich_chunk(
     noise_std,
     entropy,
     max_tracking_error,
+    compiled,
 ):
     """The rich features of one chunk: trajectories of blocks of robots, then
-    the log route's moments (:class:`~sklearn_qann.robot._features.WindowPlan`)."""
+    the log route's moments (:class:`~sklearn_qann.robot._features.WindowPlan`);
+    ``compiled`` as in :func:`_features_chunk`."""
     tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
     n_t = n_steps + 1
     # simulate's time grid and desired pose: a simulated log's, to the bit.
     plan = WindowPlan(np.arange(n_t) * dt, n_steps * dt, n_checkpoints, dt)
     desired = ref["X"][::2], ref["Y"][::2], ref["psi"][::2]
-    compiled = _runs_compiled(controller)
+    compiled = _runs_compiled(controller, compiled)
     # The NumPy batch pays per array operation: one block, its 3 rows only.
     block = _RICH_BLOCK if compiled else max(table.n, 1)
     out = np.empty((table.n, 6 * n_checkpoints))
@@ -349,7 +347,7 @@ def _record_numpy(table, tables, controller, dt):
 
 
 def _defaults(path, params, controller):
-    path = _cached_default_path() if path is None else path
+    path = default_path() if path is None else path
     params = RobotParams() if params is None else params
     controller = PDController() if controller is None else controller
     return path, params, controller
@@ -374,10 +372,11 @@ def _run_full(
     heading_noise_std,
     random_state,
     max_tracking_error,
+    compiled,
 ):
     n, params = table.n, table.params
     tables = n_steps, ref = _reference_tables(path, dt, n_checkpoints)
-    if _runs_compiled(controller):
+    if _runs_compiled(controller, compiled):
         per_window = n_steps // n_checkpoints
         states = _integrate_compiled(
             table, tables, controller, dt, per_window, None, True
@@ -481,6 +480,7 @@ def simulate(
     heading_noise_std=None,
     random_state=None,
     max_tracking_error=1.0,
+    _compiled=True,
 ):
     r"""Simulate robots tracking a path and return the full trajectories.
 
@@ -495,6 +495,8 @@ def simulate(
     solution of the lag for a command linear over each half step
     (:mod:`~sklearn_qann.robot._actuators`), so any lag >= 0 works at any
     ``dt``, and the features are continuous in the lag down to 0 (no lag).
+    The private ``_compiled=False`` takes the NumPy batch for a
+    :class:`PDController` too (the tests' reference: the same bits).
 
     Parameters
     ----------
@@ -577,7 +579,53 @@ def simulate(
         heading_noise_std=heading_noise_std,
         random_state=random_state,
         max_tracking_error=max_tracking_error,
+        compiled=_compiled,
     )
+
+
+def reference_steps(path=None, dt=0.01, n_checkpoints=20):
+    """The number of steps of the reference run (its duration over ``dt``).
+
+    The simulator's run, the features' windows and a log's reference all
+    last the path's duration rounded up to ``n_checkpoints`` windows of whole
+    steps: ``n_steps`` steps of ``dt``, ``n_steps * dt`` s, on the grid
+    ``np.arange(n_steps + 1) * dt``.
+
+    Parameters
+    ----------
+    path : Path, default=None
+        The desired trajectory; ``None`` is :func:`default_path`.
+    dt : float, default=0.01
+        The step in s.
+    n_checkpoints : int, default=20
+        Number of feature windows; ``n_steps`` is a multiple of it.
+
+    Returns
+    -------
+    n_steps : int
+        Steps of the run; it lasts ``n_steps * dt`` s.
+
+    Raises
+    ------
+    ValueError
+        For a non-positive ``dt`` or ``n_checkpoints``, or when rounding up
+        to whole windows lasts more than 1 s beyond the path's duration.
+
+    Examples
+    --------
+    >>> from sklearn_qann.robot import default_path, reference_steps
+    >>> n_steps = reference_steps()
+    >>> n_steps, round(n_steps * 0.01, 2)
+    (1160, 11.6)
+    >>> n_steps % 20, n_steps * 0.01 >= default_path().duration
+    (0, True)
+    """
+    if not (path is None or isinstance(path, Path)):
+        raise TypeError(f"path must be a Path or None, got {type(path).__name__}.")
+    _check_scalar("dt", dt, 0.0)
+    _check_scalar("n_checkpoints", n_checkpoints, 1, integral=True, allow_zero=True)
+    path = default_path() if path is None else path
+    return int(_n_steps(path, dt, n_checkpoints))
 
 
 def _check_args(dt, n_checkpoints, noise_std, max_tracking_error, heading_noise_std):
@@ -840,6 +888,12 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
             For bad values or columns, or robots that lose the path (the
             messages name the columns and rows).
         """
+        return self._transform(X, compiled=True)
+
+    def _transform(self, X, *, compiled):
+        """:meth:`transform`, on the compiled loop (``compiled=True``, as
+        ``transform``) or the NumPy batch (False, the tests' reference; the
+        same features to the bit)."""
         self._validate_params()
         X, names = self._validate_X(X, reset=False)
         table = self._table(X, names)
@@ -862,6 +916,7 @@ class CarLikeRobotSimulator(TransformerMixin, BaseEstimator):
                 entropy=entropy,
                 max_tracking_error=self.max_tracking_error,
                 features=self.features,
+                compiled=compiled,
             )
             for i in starts
         )

@@ -18,6 +18,7 @@ and the timing :math:`t(s) = \int ds / v_d` are integrated on a fine grid
 """
 
 from dataclasses import dataclass
+from functools import lru_cache
 from numbers import Real
 
 import numpy as np
@@ -415,6 +416,7 @@ class Path:
         return out
 
 
+@lru_cache(maxsize=1)
 def default_path():
     r"""The default scenario: the paper's mix of straight and curved segments.
 
@@ -427,13 +429,16 @@ def default_path():
     Returns
     -------
     path : Path
+        The same instance at every call (a Path is immutable): the
+        simulator, its chunks, the log route and the identifier share it.
+        This is the package's one cache of it.
 
     Examples
     --------
     >>> from sklearn_qann.robot import default_path
     >>> path = default_path()
-    >>> round(path.duration, 2) > 0
-    True
+    >>> round(path.duration, 2) > 0, default_path() is path
+    (True, True)
     """
     return Path(
         [

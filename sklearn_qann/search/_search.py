@@ -5,11 +5,9 @@ import io
 import numbers
 import os
 import sys
-from contextlib import nullcontext
 
 import numpy as np
 from joblib import parallel_config
-from joblib.parallel import ThreadingBackend
 from sklearn.base import is_classifier
 from sklearn.model_selection import check_cv
 from sklearn.model_selection._search import BaseSearchCV
@@ -29,22 +27,6 @@ __all__ = [
     "PAPER_PSO_SETTINGS",
     "paper_learning_rate_search",
 ]
-
-
-class _PrefitThreads(ThreadingBackend):
-    """joblib's threading backend, sequential while every fit was prefit.
-
-    A clone whose fit the population trained ahead restores it in about a
-    millisecond, while joblib polls its thread pool every 10 ms: a step of
-    50 such candidates took 0.05 to 0.07 s longer on threads than in the
-    calling thread. Such a step runs in the calling thread; a step with fits
-    left to train keeps the threads.
-    """
-
-    all_prefit = False
-
-    def effective_n_jobs(self, n_jobs):
-        return 1 if self.all_prefit else super().effective_n_jobs(n_jobs)
 
 
 #: The swarm of Numbi et al. (2025), Section 3.1: 50 particles, initial
@@ -160,7 +142,10 @@ class PSOSearchCV(BaseSearchCV):
         ``refit`` must name the metric that guides the swarm.
     n_jobs : int or None, default=None
         Parallel fits (joblib); works with any joblib backend, e.g.
-        ``joblib.parallel_config(backend="dask")``.
+        ``joblib.parallel_config(backend="dask")``. With ``population``, the
+        threads that train each step's population, and the workers that
+        then restore and score its fits (threads unless a joblib backend is
+        set): the results do not depend on it.
     refit : bool, str or callable, default=True
         Refit the best setting on the whole data, as in GridSearchCV.
     cv : int, cross-validation generator or iterable, default=None
@@ -190,16 +175,21 @@ class PSOSearchCV(BaseSearchCV):
         old pickled one is refused with a ``ValueError`` saying which.
     population : bool, default=True
         Train each swarm step's candidates together when the estimator can:
-        an estimator with a ``prefit_population(candidate_params, datasets,
-        n_jobs=...)`` context manager (the package's networks, with
-        ``solver='gd'`` or ``'lbfgs'``) trains all candidates of a step on
-        each training fold at once, ``n_jobs`` threads wide, and
-        ``evaluate_candidates`` then scores those fits on threads.
-        ``cv_results_`` has the same columns and, to rounding, the same
-        scores as with ``population=False``, which fits one candidate at a
-        time as GridSearchCV does (with ``'lbfgs'`` the rounding of long
-        runs grows apart, as between any two L-BFGS runs). Steps with fit parameters (e.g.
-        ``sample_weight``) always fit one at a time.
+        an estimator with ``supports_population()`` and a
+        ``prefit_population(candidate_params, datasets, n_jobs=...)`` that
+        returns each candidate's parameters with its prefit fits as private
+        entries (the package's networks, with ``solver='gd'`` or
+        ``'lbfgs'``: ``_prefit``) trains all candidates of a step on each
+        training fold at once, ``n_jobs`` threads wide;
+        ``evaluate_candidates`` then fits each clone with those parameters,
+        which restores its fit, and scores it, on any joblib worker (the
+        fits travel with the parameters; the step drops them when it ends).
+        ``cv_results_`` shows the candidates' own parameters; it has the
+        same columns and, to rounding, the same scores as with
+        ``population=False``, which fits one candidate at a time as
+        GridSearchCV does (with ``'lbfgs'`` the rounding of long runs grows
+        apart, as between any two L-BFGS runs). Steps with fit parameters
+        (e.g. ``sample_weight``) always fit one at a time.
 
     Attributes
     ----------
@@ -392,19 +382,22 @@ class PSOSearchCV(BaseSearchCV):
         # hashes, nor y, from which scikit-learn < 1.8 builds the CV splitter
         # inside fit only: keep them for this fit.
         population = self._uses_population(params)
-        backend = _PrefitThreads() if population else None
         self._pso_run = {
             "restored": None,
             "all": None,
             "data": {"X": X, "y": y, "params": params, "population": population},
-            "backend": backend,
+            # The private parameters prefit_population adds to the candidates
+            # (their prefit fits): fitted with, never shown in cv_results_.
+            "private": set(),
         }
         try:
-            # BaseSearchCV makes its Parallel before the search starts: the
-            # backend is chosen here. Threads (or the calling thread, see
-            # _PrefitThreads), so that the fits see the population's prefit
-            # results.
-            with parallel_config(backend=backend) if population else nullcontext():
+            # BaseSearchCV makes its Parallel before the search starts, so the
+            # backend is chosen here: a population's fits restore in about a
+            # millisecond each, so they prefer threads to processes (which
+            # would receive the data and the fits); a backend set with
+            # joblib.parallel_config is used as it is.
+            hint = parallel_config(prefer="threads") if population else None
+            with hint or contextlib.nullcontext():
                 super().fit(X, y, **params)
         finally:
             self.__dict__.pop("_pso_run", None)
@@ -425,6 +418,11 @@ class PSOSearchCV(BaseSearchCV):
         out = _fit_health.move_health_out(list(out))
         run = getattr(self, "_pso_run", None)
         if run is not None:
+            if run["private"]:  # the candidates' own parameters, as drawn
+                candidate_params = [
+                    {k: v for k, v in p.items() if k not in run["private"]}
+                    for p in candidate_params
+                ]
             restored = run["restored"] or {"params": [], "out": [], "more": {}}
             more_results = dict(more_results or {})
             keys = list(dict.fromkeys([*restored["more"], *more_results]))
@@ -582,10 +580,16 @@ class PSOSearchCV(BaseSearchCV):
             "iteration": [step] * len(candidates),
             "particle": list(range(len(candidates))),
         }
-        with self._population(candidates):
+        fit_candidates = self._prefit_candidates(candidates)
+        try:
             return self._evaluate_step(
-                evaluate_candidates, candidates, more, search_ctx
+                evaluate_candidates, fit_candidates, more, search_ctx
             )
+        finally:
+            # The step's fits go with it (scikit-learn keeps the dicts).
+            for params in fit_candidates:
+                for name in self._pso_run["private"]:
+                    params.pop(name, None)
 
     def _uses_population(self, params):
         """Whether this fit trains its steps as populations: the estimator
@@ -600,30 +604,33 @@ class PSOSearchCV(BaseSearchCV):
             and bool(supports())
         )
 
-    @contextlib.contextmanager
-    def _population(self, candidates):
-        """Train the step's candidates together on every training fold; the
-        ordinary ``evaluate_candidates`` then fits (restores) and scores each
-        clone, on threads, so that the clones see the prefit fits."""
-        data = self._pso_run["data"]
-        if not data["population"]:
-            yield
-            return
-        X, y = data["X"], data["y"]
+    def _prefit_candidates(self, candidates):
+        """The step's candidates as their clones are fitted.
+
+        With a population, the estimator trains them together on every
+        training fold (``prefit_population``, on ``n_jobs`` threads) and
+        returns each one's parameters with its prefit fits as private
+        entries; ``evaluate_candidates`` then fits those clones, in any
+        joblib worker, and each restores its own. Without, the candidates.
+        """
+        run = self._pso_run
+        if not run["data"]["population"]:
+            return candidates
+        X, y = run["data"]["X"], run["data"]["y"]
         folds = [
             (_safe_indexing(X, train), None if y is None else _safe_indexing(y, train))
             # The frozen folds, drawn here on the first step.
-            for train, _ in self._pso_run["frozen"].split(X, y)
+            for train, _ in run["frozen"].split(X, y)
         ]
-        backend = self._pso_run["backend"]
-        with self.estimator.prefit_population(
-            candidates, folds, n_jobs=self.n_jobs
-        ) as n_prefit:
-            backend.all_prefit = n_prefit == len(candidates) * len(folds)
-            try:
-                yield
-            finally:
-                backend.all_prefit = False
+        # The population trains on this machine's threads, as many as n_jobs
+        # asks, whatever backend runs the fits.
+        with parallel_config(backend="threading"):
+            fit_candidates = self.estimator.prefit_population(
+                candidates, folds, n_jobs=self.n_jobs
+            )
+        for fitted, own in zip(fit_candidates, candidates, strict=True):
+            run["private"].update(set(fitted) - set(own))
+        return fit_candidates
 
     def _evaluate_step(self, evaluate_candidates, candidates, more, search_ctx):
         if search_ctx is None:

@@ -8,7 +8,7 @@ from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
 from sklearn_qann import CANNRegressor, QANNRegressor
-from sklearn_qann.networks import _population, _population_cache, _regressors
+from sklearn_qann.networks import _population, _prefit, _regressors
 
 # The references are the general first-order loop, which the population
 # must equal.
@@ -76,47 +76,80 @@ def test_ineligible_configurations_fit_one_at_a_time():
         QANNRegressor(random_state=np.random.RandomState(0), max_iter=20),
     ):
         assert not net.supports_population()
-        with net.prefit_population([{"alpha": 0.1}], [(X, Y)]) as n_prefit:
-            assert n_prefit == 0
+        assert net.prefit_population([{"alpha": 0.1}], [(X, Y)]) == [{"alpha": 0.1}]
     assert QANNRegressor().supports_population()
     # L-BFGS ignores early_stopping, so its populations do too.
     assert QANNRegressor(solver="lbfgs", early_stopping=True).supports_population()
     # Two hidden layers: supported config, but not by the fused kernels.
     deep = QANNRegressor(hidden_layer_sizes=(3, 3), max_iter=5)
-    with deep.prefit_population([{"alpha": 0.1}], [(X, Y)]) as n_prefit:
-        assert n_prefit == 0
+    assert deep.prefit_population([{"alpha": 0.1}], [(X, Y)]) == [{"alpha": 0.1}]
 
 
-def test_context_releases_its_fits_and_misses_other_data():
+def test_prefit_fits_serve_their_parameters_and_data_only():
     X, Y = _data()
     net = QANNRegressor(max_iter=5, tol=0, random_state=0)
-    with net.prefit_population([{"alpha": 0.0}], [(X, Y)]) as n_prefit:
-        assert n_prefit == 1
-        assert (
-            _population_cache.lookup(clone(net).set_params(alpha=0.0), X, Y, None)
-            is not None
-        )
-        # Other data, other parameters: no prefit fit.
-        assert _population_cache.lookup(clone(net), X[1:], Y[1:], None) is None
-        assert (
-            _population_cache.lookup(clone(net).set_params(max_iter=6), X, Y, None)
-            is None
-        )
-    assert not _population_cache._ENTRIES
+    candidates = [{"alpha": 0.0}, {"alpha": 0.5}]
+    fit_params = net.prefit_population(candidates, [(X, Y), (X[:100], Y[:100])])
+    # Each candidate's own parameters, and its fits on both datasets.
+    assert [{k: p[k] for k in c} for p, c in zip(fit_params, candidates)] == candidates
+    fits = fit_params[0][_prefit.PARAM]
+    assert isinstance(fits, _prefit.PrefitFits) and len(fits.fits) == 2
+    assert repr(fits) == "PrefitFits(2 datasets)"
+    assert fits.restore(clone(net).set_params(alpha=0.0), X, Y, None) is not None
+    assert fits.restore(clone(net).set_params(alpha=0.0), X[:100], Y[:100], None)
+    # Other data, other parameters, another candidate's: no prefit fit.
+    assert fits.restore(clone(net), X[1:], Y[1:], None) is None
+    assert fits.restore(clone(net).set_params(max_iter=6), X, Y, None) is None
+    assert fits.restore(clone(net).set_params(alpha=0.5), X, Y, None) is None
+    assert fits.restore(clone(net), X, Y, np.ones(len(X))) is None
+    # The candidates themselves are left as they were.
+    assert candidates == [{"alpha": 0.0}, {"alpha": 0.5}]
 
 
 def test_each_restored_fit_owns_its_history():
     X, Y = _data()
     net = QANNRegressor(max_iter=5, tol=0, random_state=0)
-    with net.prefit_population([{"alpha": 0.0}], [(X, Y)]):
-        first = _population_cache.lookup(net, X, Y, None)
-        first[2].loss_curve.append(-1.0)
-        first[2].rmse_curve.append(np.zeros(2))
-        first[0][0][:] = 0.0
-        second = _population_cache.lookup(net, X, Y, None)
+    [params] = net.prefit_population([{"alpha": 0.0}], [(X, Y)])
+    fits = params[_prefit.PARAM]
+    first = fits.restore(net, X, Y, None)
+    first[2].loss_curve.append(-1.0)
+    first[2].rmse_curve.append(np.zeros(2))
+    first[0][0][:] = 0.0
+    second = fits.restore(net, X, Y, None)
     assert len(second[2].loss_curve) == 5
     assert len(second[2].rmse_curve) == 5
     assert np.any(second[0][0] != 0.0)
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
+def test_a_clone_restores_its_prefit_fit_once_and_keeps_nothing(monkeypatch):
+    X, Y = _data()
+    net = QANNRegressor(max_iter=20, tol=0, random_state=0)
+    [params] = net.prefit_population([{"alpha": 0.1}], [(X, Y)])
+    trained = []
+    real = _regressors.run_first_order
+
+    def spy(*args, **kwargs):
+        trained.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(_regressors, "run_first_order", spy)
+    est = clone(net).set_params(**params)
+    # A private entry: not a parameter, and a clone of it has none.
+    assert "_prefit" not in est.get_params() and est.alpha == 0.1
+    assert not hasattr(clone(est), _prefit.ATTRIBUTE)
+    est.fit(X, Y)
+    assert trained == [] and not hasattr(est, _prefit.ATTRIBUTE)
+    alone = clone(net).set_params(alpha=0.1).fit(X, Y)
+    assert len(trained) == 1
+    _compare(est, alone, rtol=1e-9)
+    # Trained as usual: the same estimator again, a clone of it, other data.
+    est.fit(X, Y)
+    clone(est).fit(X, Y)
+    clone(net).set_params(**params).fit(X[1:], Y[1:])
+    assert len(trained) == 4
+    with pytest.raises(ValueError, match="Invalid parameter '_other'"):
+        clone(net).set_params(_other=1)
 
 
 class _WiderQANN(QANNRegressor):

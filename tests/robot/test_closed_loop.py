@@ -1,11 +1,13 @@
 """The compiled closed loop against the NumPy batch it replaces."""
 
+import joblib
 import numpy as np
 import pytest
 
 from sklearn_qann.robot import (
     Arc,
     CarLikeRobotSimulator,
+    ClosedLoopRun,
     Line,
     Path,
     PDController,
@@ -15,6 +17,7 @@ from sklearn_qann.robot import (
     simulate,
 )
 from sklearn_qann.robot._actuators import hold_coefficients
+from sklearn_qann.robot._batch import _ErrorWindows, _reference_tables
 from sklearn_qann.robot._closed_loop import loop_constants
 from sklearn_qann.robot._params import RobotTable
 
@@ -28,6 +31,7 @@ ROBOTS = np.column_stack(
 
 
 def _both_routes(monkeypatch, run):
+    """``run(compiled)`` on the compiled loop (True), then the NumPy batch."""
     calls = []
     real = _simulator.closed_loop
 
@@ -36,11 +40,10 @@ def _both_routes(monkeypatch, run):
         return real(*args)
 
     monkeypatch.setattr(_simulator, "closed_loop", spy)
-    compiled = run()
+    compiled = run(True)
     assert calls, "the compiled loop did not run"
-    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
     n_calls = len(calls)
-    numpy = run()
+    numpy = run(False)
     assert len(calls) == n_calls, "the NumPy reference ran the compiled loop"
     return compiled, numpy
 
@@ -81,16 +84,22 @@ def _both_routes(monkeypatch, run):
 def test_transform_features_equal_numpy_batch(monkeypatch, kw, assert_same_routes):
     sim = CarLikeRobotSimulator(**kw)
     compiled, numpy = _both_routes(
-        monkeypatch, lambda: sim.fit(ROBOTS).transform(ROBOTS)
+        monkeypatch,
+        lambda compiled: sim.fit(ROBOTS)._transform(ROBOTS, compiled=compiled),
     )
     assert compiled.shape == (len(ROBOTS), sim.n_checkpoints)
     assert_same_routes(compiled, numpy)
 
 
 def test_simulate_trajectories_equal_numpy_batch(monkeypatch, assert_same_routes):
-    def run():
+    def run(compiled):
         res = simulate(
-            ROBOTS[:4, 0], ROBOTS[:4, 1], path=SHORT, noise_std=0.005, random_state=0
+            ROBOTS[:4, 0],
+            ROBOTS[:4, 1],
+            path=SHORT,
+            noise_std=0.005,
+            random_state=0,
+            _compiled=compiled,
         )
         return np.concatenate(
             [
@@ -114,9 +123,14 @@ def test_lagged_trajectories_equal_numpy_batch(monkeypatch, dt, assert_same_rout
     n = len(LAGS)
     constants = {"drive_lag": LAGS, "steer_lag": LAGS[-2::-1] + [0.1]}
 
-    def run():
+    def run(compiled):
         res = simulate(
-            ROBOTS[:n, 0], ROBOTS[:n, 1], constants=constants, path=SHORT, dt=dt
+            ROBOTS[:n, 0],
+            ROBOTS[:n, 1],
+            constants=constants,
+            path=SHORT,
+            dt=dt,
+            _compiled=compiled,
         )
         return np.concatenate(
             [
@@ -141,39 +155,71 @@ def test_simulate_and_transform_agree_exactly():
     )
 
 
-def _worst(mass, inertia, path, dt):
-    """The largest squared error per robot, on the route ``_COMPILED_LOOP`` picks."""
-    tables = _simulator._reference_tables(path, dt, 4)
+def test_the_route_is_an_argument_not_a_module_setting(monkeypatch, assert_same_routes):
+    # Nothing to flip: each call takes its route, to every worker.
+    assert not hasattr(_simulator, "_COMPILED_LOOP")
+    calls = []
+    real = _simulator.closed_loop
+
+    def spy(*args):
+        calls.append(args[0].shape[0])
+        return real(*args)
+
+    monkeypatch.setattr(_simulator, "closed_loop", spy)
+    sim = CarLikeRobotSimulator(path=SHORT, chunk_size=4, n_jobs=2)
+    with joblib.parallel_config(backend="threading"):
+        numpy = sim._transform(ROBOTS, compiled=False)
+        assert calls == []
+        compiled = sim.transform(ROBOTS)
+        assert calls == [4, 4, 4]  # every chunk, on the worker threads
+        np.testing.assert_array_equal(sim._transform(ROBOTS, compiled=True), compiled)
+    assert_same_routes(compiled, numpy)
+
+
+def test_closed_loop_run_poses_equal_numpy_batch(monkeypatch, assert_same_routes):
+    run = ClosedLoopRun(path=SHORT)
+    constants = {"drive_lag": [0.0, 0.02, 0.0], "tyre_friction": [np.inf, 1.0, 0.8]}
+    compiled, numpy = _both_routes(
+        monkeypatch,
+        lambda compiled: run.poses(
+            ROBOTS[:3, 0], ROBOTS[:3, 1], constants, _compiled=compiled
+        ),
+    )
+    assert compiled.shape == (3, len(run.time), 3)
+    assert_same_routes(compiled, numpy)
+
+
+def _worst(mass, inertia, path, dt, compiled):
+    """The largest squared error per robot, on the route ``compiled`` picks."""
+    tables = _reference_tables(path, dt, 4)
     ctrl = PDController()
     # Unchecked values on purpose: a NaN mass must reach the loops.
     table = RobotTable(RobotParams(), len(mass), {"mass": mass, "inertia": inertia})
-    if _simulator._runs_compiled(ctrl):
+    if _simulator._runs_compiled(ctrl, compiled):
         per_window = tables[0] // 4
         return _simulator._integrate_compiled(
             table, tables, ctrl, dt, per_window, None, False
         )[1]
-    windows = _simulator._ErrorWindows(*tables, 4, len(mass), None)
+    windows = _ErrorWindows(*tables, 4, len(mass), None)
     observe = lambda k, y: windows.add(k, y[0], y[1])  # noqa: E731
     _simulator._integrate(table, tables, ctrl, dt, observe)
     return windows.worst
 
 
 @pytest.mark.parametrize("dt", [0.01, 0.1])
-def test_lost_robots_are_the_same_on_both_routes(monkeypatch, dt, assert_same_routes):
+def test_lost_robots_are_the_same_on_both_routes(dt, assert_same_routes):
     # Row 1 cannot follow the path, row 2's NaN mass (past validation) makes
     # its state NaN, which must win the running maximum as np.maximum does;
     # at dt = 0.1 s RK4 is unstable for all and the states overflow.
     mass, inertia = np.array([10.0, 2000.0, np.nan]), np.array([0.2, 0.2, 0.15])
     path = default_path()
-    compiled = _worst(mass, inertia, path, dt)
-    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
-    numpy = _worst(mass, inertia, path, dt)
+    compiled = _worst(mass, inertia, path, dt, True)
+    numpy = _worst(mass, inertia, path, dt, False)
     assert np.isnan(compiled[2]) and np.isnan(numpy[2])
     assert_same_routes(compiled, numpy)
     assert compiled[1] > 1.0  # lost: more than 1 m off the path
     if dt == 0.1:
         assert compiled[0] > 1e80
-        monkeypatch.setattr(_simulator, "_COMPILED_LOOP", True)
         with pytest.raises(ValueError, match=r"row\(s\) \[0, 1\] lost the path"):
             CarLikeRobotSimulator(dt=dt, n_checkpoints=4).transform(
                 np.column_stack([mass[:2], inertia[:2]])
@@ -195,8 +241,7 @@ def test_other_control_laws_take_the_numpy_batch(monkeypatch):
 
     monkeypatch.setattr(_simulator, "closed_loop", refuse)
     bold = CarLikeRobotSimulator(path=SHORT, controller=_Bolder()).transform(ROBOTS[:3])
-    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
-    plain = CarLikeRobotSimulator(path=SHORT).transform(ROBOTS[:3])
+    plain = CarLikeRobotSimulator(path=SHORT)._transform(ROBOTS[:3], compiled=False)
     assert not np.allclose(bold, plain, rtol=1e-3)
 
 

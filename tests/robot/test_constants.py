@@ -2,7 +2,8 @@
 
 ``data/reference_features.npy`` and ``data/reference_short_run.npy`` were
 computed with the code of commit bfe466d, before any of this existed (the
-script is ``_reference_runs`` below, unchanged): the default model must still
+script is ``_reference_runs`` below, unchanged but for the route it is
+given): the default model must still
 give them (to the bit on the machine that stored them, to the last bits of
 the CPU's math routines elsewhere: the ``assert_as_stored`` fixture).
 """
@@ -21,7 +22,6 @@ from sklearn_qann.robot import (
     Path,
     PDController,
     RobotParams,
-    _simulator,
     default_path,
     simulate,
 )
@@ -64,16 +64,22 @@ CONSTANTS = pd.DataFrame(
 
 
 @pytest.fixture(params=[True, False], ids=["compiled", "numpy"])
-def route(request, monkeypatch):
-    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", request.param)
+def route(request):
+    """Whether the compiled loop runs (True) or the NumPy batch."""
     return request.param
 
 
-def _reference_runs(**extra):
-    """The runs stored in data/ (``extra``: per-robot columns to add)."""
+def _reference_runs(compiled=True, **extra):
+    """The runs stored in data/ (``extra``: per-robot columns to add), on the
+    compiled loop or the NumPy batch."""
     frame = pd.DataFrame(REF_ROBOTS, columns=["mass", "inertia"]).assign(**extra)
     X = frame if extra else REF_ROBOTS
-    feats = np.stack([CarLikeRobotSimulator(**kw).transform(X) for kw in REF_CASES])
+    feats = np.stack(
+        [
+            CarLikeRobotSimulator(**kw)._transform(X, compiled=compiled)
+            for kw in REF_CASES
+        ]
+    )
     constants = dict(extra)  # scalars: every robot
     res = simulate(
         REF_ROBOTS[:2, 0],
@@ -82,6 +88,7 @@ def _reference_runs(**extra):
         path=SHORT,
         noise_std=0.001,
         random_state=5,
+        _compiled=compiled,
     )
     rec = np.concatenate(
         [
@@ -111,13 +118,13 @@ def _reference_runs(**extra):
 def test_lags_off_and_no_friction_limit_give_todays_features(
     route, extra, assert_as_stored
 ):
-    feats, rec = _reference_runs(**extra)
+    feats, rec = _reference_runs(route, **extra)
     assert_as_stored(feats, np.load(DATA / "reference_features.npy"))
     assert_as_stored(rec, np.load(DATA / "reference_short_run.npy"))
 
 
 # -- per-robot constants: the robot alone, to the bit ------------------------------
-def _alone(row, **kw):
+def _alone(row, compiled, **kw):
     """Robot ``row`` simulated alone with its constants in ``params``.
 
     Its surge drag stays a per-robot column: the controller feeds forward
@@ -126,7 +133,7 @@ def _alone(row, **kw):
     own = row.drop(["mass", "inertia", "viscous_surge"]).to_dict()
     sim = CarLikeRobotSimulator(path=SHORT, params=RobotParams(**own), **kw)
     X = pd.DataFrame([row[["mass", "inertia", "viscous_surge"]]])
-    return sim.transform(X)[0]
+    return sim._transform(X, compiled=compiled)[0]
 
 
 @pytest.mark.parametrize(
@@ -135,12 +142,13 @@ def _alone(row, **kw):
     ids=["noise-free", "noisy"],
 )
 def test_per_robot_constants_equal_the_robot_alone(route, kw):
-    whole = CarLikeRobotSimulator(path=SHORT, **kw).transform(CONSTANTS)
+    whole = CarLikeRobotSimulator(path=SHORT, **kw)._transform(
+        CONSTANTS, compiled=route
+    )
     for i, row in CONSTANTS.iterrows():
-        np.testing.assert_array_equal(whole[i], _alone(row, **kw))
-    # Chunks, workers and the row order change nothing.  Process workers
-    # import the module afresh, so they run its default (compiled) route;
-    # thread workers run the route under test.
+        np.testing.assert_array_equal(whole[i], _alone(row, route, **kw))
+    # Chunks, workers and the row order change nothing; every worker,
+    # thread or process, runs the route it is given.
     for sim_kw, backend in (
         ({"chunk_size": 1}, None),
         ({"chunk_size": 4, "n_jobs": 2}, "threading"),
@@ -149,11 +157,13 @@ def test_per_robot_constants_equal_the_robot_alone(route, kw):
         sim = CarLikeRobotSimulator(path=SHORT, **kw, **sim_kw)
         config = joblib.parallel_config(backend=backend) if backend else nullcontext()
         with config:
-            np.testing.assert_array_equal(sim.transform(CONSTANTS), whole)
+            np.testing.assert_array_equal(
+                sim._transform(CONSTANTS, compiled=route), whole
+            )
     order = [3, 5, 0, 2, 1, 4]
     np.testing.assert_array_equal(
-        CarLikeRobotSimulator(path=SHORT, chunk_size=2, **kw).transform(
-            CONSTANTS.iloc[order]
+        CarLikeRobotSimulator(path=SHORT, chunk_size=2, **kw)._transform(
+            CONSTANTS.iloc[order], compiled=route
         ),
         whole[order],
     )
@@ -163,6 +173,7 @@ def test_per_robot_constants_equal_the_robot_alone(route, kw):
         CONSTANTS["inertia"],
         constants={c: CONSTANTS[c] for c in CONSTANTS.columns[2:]},
         path=SHORT,
+        _compiled=route,
         **kw,
     )
     np.testing.assert_array_equal(res.features, whole)
@@ -175,33 +186,28 @@ def test_per_robot_constants_equal_the_robot_alone(route, kw):
     [{}, {"noise_std": 0.002, "random_state": 4}, {"chunk_size": 4, "n_jobs": 2}],
     ids=["noise-free", "noisy", "chunks-workers"],
 )
-def test_compiled_and_numpy_loops_agree_with_lags_and_friction(
-    monkeypatch, kw, assert_same_routes
-):
+def test_compiled_and_numpy_loops_agree_with_lags_and_friction(kw, assert_same_routes):
     sim = CarLikeRobotSimulator(path=SHORT, **kw)
-    # Threads: the workers see the switch (processes would not).
-    with joblib.parallel_config(backend="threading"):
-        compiled = sim.transform(CONSTANTS)
-        monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
-        assert_same_routes(compiled, sim.transform(CONSTANTS))
+    # The route travels with the chunks, to thread and process workers alike.
+    compiled = sim.transform(CONSTANTS)
+    assert_same_routes(compiled, sim._transform(CONSTANTS, compiled=False))
 
 
-def test_simulate_records_agree_between_loops(monkeypatch, assert_same_routes):
-    def run():
+def test_simulate_records_agree_between_loops(assert_same_routes):
+    def run(compiled):
         res = simulate(
             CONSTANTS["mass"][:4],
             CONSTANTS["inertia"][:4],
             constants={c: CONSTANTS[c][:4] for c in CONSTANTS.columns[2:]},
             path=SHORT,
+            _compiled=compiled,
         )
         return np.concatenate(
             [res.pose, res.velocity, res.control, res.command, res.tyre_forces],
             axis=2,
         )
 
-    compiled = run()
-    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
-    assert_same_routes(compiled, run())
+    assert_same_routes(run(True), run(False))
 
 
 def test_robots_that_differ_only_in_other_constants_share_their_noise():

@@ -296,9 +296,7 @@ def test_log_of_a_simulation_gives_the_transformers_rich_features(
         np.testing.assert_allclose(profile, features[i], rtol=1e-9, atol=1e-15)
 
 
-def test_routes_agree_with_per_robot_constants_another_path_and_the_numpy_loop(
-    monkeypatch,
-):
+def test_routes_agree_with_per_robot_constants_another_path_and_the_numpy_loop():
     # A per-robot wheelbase: each robot's own heading noise, as simulate's.
     constants = {"lf": [0.2, 0.15, 0.25, 0.2], "drive_lag": [0.0, 0.02, 0.0, 0.03]}
     kw = dict(path=SHORT, dt=0.02, n_checkpoints=7, noise_std=0.002, random_state=5)
@@ -315,8 +313,7 @@ def test_routes_agree_with_per_robot_constants_another_path_and_the_numpy_loop(
             features="rich",
         )
         np.testing.assert_allclose(profile, features[i], rtol=1e-9, atol=1e-15)
-    monkeypatch.setattr(_simulator, "_COMPILED_LOOP", False)
-    numpy_loop = rich(**kw).transform(frame)
+    numpy_loop = rich(**kw)._transform(frame, compiled=False)
     np.testing.assert_allclose(numpy_loop, features, rtol=1e-9, atol=1e-15)
 
 

@@ -13,11 +13,11 @@ from sklearn_qann.robot import (
     Path,
     log_from_simulation,
     read_log,
+    reference_steps,
     simulate,
     tracking_error_profile,
     write_log,
 )
-from sklearn_qann.robot._simulator import _reference_tables, default_path
 
 ROBOTS = np.array([[5.0, 0.1], [20.0, 0.25], [12.5, 0.175]])
 SHORT = Path([Line(1.0), Arc(0.8, np.pi / 2, speed=1.5), Line(1.0)], speed=1.0)
@@ -259,5 +259,5 @@ def test_profile_parameter_errors(clean, kwargs, error, message):
 
 def test_reference_end_is_the_simulators():
     # The check above relies on T = 11.6 s for the default path at dt=0.01.
-    n_steps, _ = _reference_tables(default_path(), 0.01, 20)
+    n_steps = reference_steps(None, 0.01, 20)
     assert n_steps * 0.01 == pytest.approx(11.6)

@@ -20,10 +20,11 @@ from sklearn_qann.robot import (
     PDController,
     RobotParams,
     default_path,
+    reference_steps,
     simulate,
 )
+from sklearn_qann.robot._batch import _reference_tables
 from sklearn_qann.robot._dynamics import plant_rhs
-from sklearn_qann.robot._simulator import _reference_tables
 
 SHORT = Path([Line(1.0), Arc(0.8, np.pi / 2, speed=1.5), Line(1.0)], speed=1.0)
 GRID = np.array([[5.0, 0.1], [5.0, 0.25], [20.0, 0.1], [20.0, 0.25], [12.5, 0.175]])
@@ -344,6 +345,32 @@ def test_too_coarse_grid_for_the_path():
         ValueError, match=r"dt=0.5 with n_checkpoints=20 rounds the run up"
     ):
         simulate([10.0], [0.2], path=SHORT, dt=0.5)
+    with pytest.raises(
+        ValueError, match=r"dt=0.5 with n_checkpoints=20 rounds the run up"
+    ):
+        reference_steps(SHORT, dt=0.5)
+
+
+@pytest.mark.parametrize(
+    "kw", [{}, {"dt": 0.02, "n_checkpoints": 7}, {"path": SHORT, "dt": 0.0025}]
+)
+def test_reference_steps_are_the_simulators_grid(kw):
+    path, dt = kw.get("path", default_path()), kw.get("dt", 0.01)
+    n_checkpoints = kw.get("n_checkpoints", 20)
+    n_steps = reference_steps(**kw)
+    assert isinstance(n_steps, int) and n_steps % n_checkpoints == 0
+    assert n_steps == _reference_tables(path, dt, n_checkpoints)[0]
+    res = simulate([10.0], [0.2], **kw)
+    np.testing.assert_array_equal(res.time, np.arange(n_steps + 1) * dt)
+
+
+def test_reference_steps_checks_its_arguments():
+    with pytest.raises(ValueError, match="dt must be a finite number > 0.0, got 0"):
+        reference_steps(dt=0)
+    with pytest.raises(ValueError, match="n_checkpoints must be a finite number >= 1"):
+        reference_steps(n_checkpoints=0)
+    with pytest.raises(TypeError, match="path must be a Path or None, got str"):
+        reference_steps("default")
 
 
 _NOMINAL_SHORT = None
