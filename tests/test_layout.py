@@ -15,21 +15,27 @@ WINGS = ("networks", "search", "robot")
 SHARED = ("sklearn_qann._cli", "sklearn_qann._utils")
 
 
-def imported_modules(path):
-    """Absolute names of the sklearn_qann modules a file imports."""
-    tree = ast.parse(path.read_text())
-    package = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts[:-1])
-    names = set()
-    for node in ast.walk(tree):
+def from_imports(path):
+    """``(module, names)`` of each import in a file, relative ones made
+    absolute (``names`` empty for ``import module``)."""
+    me = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    package = me if me[-1] == "__init__" else me[:-1]
+    package = ".".join(p for p in package if p != "__init__")
+    for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
-            names.update(alias.name for alias in node.names)
+            for alias in node.names:
+                yield alias.name, ()
         elif isinstance(node, ast.ImportFrom):
+            module = node.module
             if node.level:
                 base = package.split(".")[: len(package.split(".")) - node.level + 1]
                 module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module
-            names.add(module)
+            yield module, tuple(alias.name for alias in node.names)
+
+
+def imported_modules(path):
+    """Absolute names of the sklearn_qann modules a file imports."""
+    names = {module for module, _ in from_imports(path)}
     return {n for n in names if n and n.startswith("sklearn_qann")}
 
 
@@ -138,22 +144,13 @@ MODULES = {module_name(p): p for p in PACKAGE.rglob("*.py")}
 def import_edges(path):
     """The package modules a file imports, at any depth of its code; ``from
     package import module`` counts as importing that module."""
-    me = module_name(path)
-    package = me if path.name == "__init__.py" else me.rsplit(".", 1)[0]
     out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            out.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module
-            for alias in node.names:
-                sub = f"{module}.{alias.name}"
-                out.add(sub if sub in MODULES else module)
-    return {m for m in out if m in MODULES and m != me}
+    for module, names in from_imports(path):
+        subs = {f"{module}.{name}" for name in names} & set(MODULES)
+        out.update(subs)
+        if not names or len(subs) < len(names):
+            out.add(module)
+    return {m for m in out if m in MODULES and m != module_name(path)}
 
 
 def test_no_import_circle():
