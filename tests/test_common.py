@@ -13,6 +13,7 @@ from sklearn.decomposition import PCA
 from sklearn.linear_model import LogisticRegression, Ridge
 from sklearn.pipeline import Pipeline
 from sklearn.utils.estimator_checks import parametrize_with_checks
+from threadpoolctl import threadpool_limits
 
 from sklearn_qann import CANNRegressor, PSOSearchCV, QANNRegressor, Real
 from sklearn_qann.robot import CarLikeRobotSimulator, Line, Path
@@ -58,13 +59,16 @@ def test_sklearn_compatible_networks(estimator, check):
 # (sklearn/utils/_test_common/instance_generator.py). Every parameter keeps its
 # default (scoring=None, cv=None, refit, error_score, ...) except the swarm's
 # size: a default swarm is 50 particles x 100 steps x 5 folds, 25,000 fits and
-# about 90 s a search on this machine, for each of the checks' many fits.
+# about 90 s a search on this machine, for each of the checks' many fits. Two
+# particles and two steps still do what a swarm does (a particle's own best
+# beside the swarm's, a velocity update, a second step evaluated), in 20 fits
+# a search.
 # --------------------------------------------------------------------------- #
 
 
 def _default_search(estimator, param_space):
     return PSOSearchCV(estimator, param_space).set_params(
-        n_particles=3, n_iterations=2, random_state=0
+        n_particles=2, n_iterations=2, random_state=0
     )
 
 
@@ -89,7 +93,10 @@ def search_expected_failures(search):
     SEARCH_INSTANCES, expected_failed_checks=search_expected_failures
 )
 def test_sklearn_compatible_search(estimator, check):
-    with warnings.catch_warnings():
+    # One BLAS thread, as the package's own small fits run: on the checks' few
+    # dozen rows more threads only add their wake-ups, which cost the checks'
+    # many fits several times over on a busy machine.
+    with warnings.catch_warnings(), threadpool_limits(1):
         # The checks' tiny folds make some scores non-finite; that is expected.
         warnings.filterwarnings("ignore", message="One or more of the test scores")
         check(estimator)

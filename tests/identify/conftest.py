@@ -66,6 +66,36 @@ def default_identifier_file(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def identify_each():
+    """``identify_each(identifier, logs, **options)``: ``identifier.identify(
+    logs, **options)`` for logs of different robots, in chunks on joblib's
+    workers.
+
+    Without ``same_robot`` every log is identified on its own (its network
+    estimate, its refinement, its check), so the results are those of one
+    ``identify`` call on all the logs, to the bit; the tests' hundreds of
+    refinements then run on all the cores (the trained identifiers' own
+    refinements at ``fit`` already do, ``n_jobs=-1``). On one core this is
+    the plain call.
+    """
+    from joblib import Parallel, delayed, effective_n_jobs
+
+    def identify(identifier, logs, **options):
+        assert not options.get("same_robot"), "one robot's logs are one fit"
+        logs = list(logs)
+        chunks = max(1, min(len(logs), 4 * effective_n_jobs(-1)))
+        bounds = np.linspace(0, len(logs), chunks + 1).astype(int)
+        parts = Parallel(n_jobs=-1)(
+            delayed(identifier.identify)(logs[a:b], **options)
+            for a, b in zip(bounds[:-1], bounds[1:])
+            if b > a
+        )
+        return [result for part in parts for result in part]
+
+    return identify
+
+
+@pytest.fixture(scope="session")
 def test_robots():
     """200 robots drawn in the default ranges by the tests themselves."""
     rng = np.random.default_rng(20261216)

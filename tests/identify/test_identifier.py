@@ -84,10 +84,12 @@ def test_combined_runs_narrow_the_interval(small_identifier):
 
 
 def test_reproducible_from_random_state():
+    # Few robots: each is refined (the default config's ten constants), and
+    # four validation robots are as many chunks of refinements as ten.
     kwargs = dict(
         n_robots=100,
         n_calibration=20,
-        n_validation=10,
+        n_validation=4,
         n_refined=10,
         max_runs=2,
         max_iter=50,

@@ -28,16 +28,16 @@ def identifier(default_identifier_file):
     return load_identifier(default_identifier_file)
 
 
-def _identify(identifier, config, n, seed, confidence=0.9):
+def _identify(identify_each, identifier, config, n, seed, confidence=0.9):
     robots = draw_robots(config.ranges, n, seed)
     logs = simulate_logs(config, robots, random_state=seed + 1)
     truth = np.column_stack([robots[t] for t in config.targets])
-    return truth, logs, identifier.identify(logs, confidence=confidence)
+    return truth, logs, identify_each(identifier, logs, confidence=confidence)
 
 
 @pytest.fixture(scope="module")
-def in_model(identifier):
-    return _identify(identifier, identifier.config_, N_ROBOTS, 31)
+def in_model(identifier, identify_each):
+    return _identify(identify_each, identifier, identifier.config_, N_ROBOTS, 31)
 
 
 def _summary(truth, results):
@@ -107,25 +107,27 @@ def test_the_refinement_reaches_the_cramer_rao_bound(identifier, in_model):
     assert (rmse >= 0.6 * bound).all(), (rmse, bound)
 
 
-def test_noisier_logs_than_trained_get_wider_intervals(identifier):
+def test_noisier_logs_than_trained_get_wider_intervals(identifier, identify_each):
     config = identifier.config_.replace(noise_mm=2.0)
-    truth, logs, results = _identify(identifier, config, 80, 32)
+    truth, logs, results = _identify(identify_each, identifier, config, 80, 32)
     _, covered, flagged = _summary(truth, results)
     assert covered.mean(axis=0).min() >= 0.85
     assert flagged.mean() <= 0.05
     noise = np.array([r.noise_mm for r in results])
     assert np.abs(noise - 2.0).max() <= 0.5
     # The same robots at the trained 1 mm: intervals about half as wide.
-    _, _, at_1mm = _identify(identifier, identifier.config_, 20, 32)
+    _, _, at_1mm = _identify(identify_each, identifier, identifier.config_, 20, 32)
     width = [
         np.mean([np.diff(r.interval[0]) for r in rs]) for rs in (results[:20], at_1mm)
     ]
     assert width[0] > 1.5 * width[1]
 
 
-def test_a_plant_unlike_the_model_is_never_confidently_wrong(identifier, foreign_plant):
+def test_a_plant_unlike_the_model_is_never_confidently_wrong(
+    identifier, foreign_plant, identify_each
+):
     truth, logs = foreign_plant.simulate_foreign(40, seed=11)
-    results = identifier.identify(logs, confidence=0.99)
+    results = identify_each(identifier, logs, confidence=0.99)
     target = np.column_stack([truth["mass"], truth["inertia"]])
     interval = np.array([r.interval for r in results])
     missed = ((target < interval[..., 0]) | (target > interval[..., 1])).any(axis=1)
@@ -150,12 +152,14 @@ def test_lags_the_model_lacks_are_flagged(small_identifier):
     assert all(r.residual_mm > 1.5 * r.noise_mm for r in results)
 
 
-def test_known_tyres_and_damping_reach_their_bound(nominal_identifier_file):
+def test_known_tyres_and_damping_reach_their_bound(
+    nominal_identifier_file, identify_each
+):
     identifier = load_identifier(nominal_identifier_file)
     config = identifier.config_
     assert config.ranges == RobotConfig(ranges=NOMINAL_RANGES).ranges
     n = 80
-    truth, logs, results = _identify(identifier, config, n, 33)
+    truth, logs, results = _identify(identify_each, identifier, config, n, 33)
     rmse, covered, flagged = _summary(truth, results)
     heading = config.heading_noise_std
     bound = np.sqrt(

@@ -94,8 +94,16 @@ def test_default_fit_is_level_with_mlpregressor(ratios, network, request):
     assert np.all(median <= 1.1), f"{network} on {dataset}: {median.round(3)}"
 
 
-def test_triple_ratios_are_compare_per_triple():
-    # The median's rows are compare()'s figure on each triple of seeds.
+def test_triple_ratios_are_compare_per_triple(monkeypatch):
+    # The median's rows are compare()'s figure on each triple of seeds. Which
+    # rows are fitted is not what this checks: the first 90 training and 30
+    # validation rows of diabetes, where MLPRegressor's 5000 iterations (its
+    # parameters are not ``params``) cost a fifth of the whole split's.
+    load = bench.load
+    head = tuple(part[:n] for part, n in zip(load("diabetes"), (90, 90, 30, 30)))
+    monkeypatch.setattr(
+        bench, "load", lambda name: head if name == "diabetes" else load(name)
+    )
     table = bench.triple_ratios("diabetes", 2, n_jobs=-1, params={"max_iter": 20})
     for k in range(2):
         seeds = (3 * k, 3 * k + 1, 3 * k + 2)

@@ -62,6 +62,7 @@ def test_a_256_bit_process_gives_the_same_fits(tmp_path):
     params = dict(max_iter=60, tol=0.0, random_state=0)
     script = textwrap.dedent(
         f"""
+        import sys
         import warnings
         import numpy as np
         from sklearn_qann import QANNRegressor
@@ -69,17 +70,33 @@ def test_a_256_bit_process_gives_the_same_fits(tmp_path):
         assert _vector_width.VECTOR_BITS == 256
         warnings.simplefilter("ignore")
         X, Y = np.load({str(tmp_path / "X.npy")!r}), np.load({str(tmp_path / "Y.npy")!r})
-        for dtype in (None, "float32"):
-            net = QANNRegressor(dtype=dtype, **{params!r}).fit(X, Y)
-            np.save({str(tmp_path)!r} + f"/pred_{{dtype}}.npy", net.predict(X))
+        dtype = None if sys.argv[1] == "None" else sys.argv[1]
+        net = QANNRegressor(dtype=dtype, **{params!r}).fit(X, Y)
+        np.save({str(tmp_path)!r} + f"/pred_{{dtype}}.npy", net.predict(X))
         """
     )
-    env = dict(
-        os.environ,
-        SKLEARN_QANN_VECTOR_BITS="256",
-        NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"),
-    )
-    subprocess.run([sys.executable, "-c", script], env=env, check=True)
+    # One process per dtype, side by side: compiling each dtype's kernels
+    # anew is nearly all of this test's time.
+    processes = {
+        dtype: subprocess.Popen(
+            [sys.executable, "-c", script, str(dtype)],
+            env=dict(
+                os.environ,
+                SKLEARN_QANN_VECTOR_BITS="256",
+                NUMBA_CACHE_DIR=str(tmp_path / f"numba-cache-{dtype}"),
+            ),
+        )
+        for dtype in (None, "float32")
+    }
+    try:
+        for process in processes.values():
+            if process.wait() != 0:
+                raise subprocess.CalledProcessError(process.returncode, process.args)
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                process.kill()
+                process.wait()
     for dtype, rtol in ((None, 1e-9), ("float32", 1e-4)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
