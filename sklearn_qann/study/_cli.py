@@ -72,6 +72,7 @@ _FLAGS = {
     "preset": "--preset",
     "scheduler": "--scheduler",
     "search_splits": "--search-splits",
+    "swarm_seeds": "--swarm-seeds",
 }
 
 
@@ -129,6 +130,12 @@ def build_parser():
         "paper's one split), with trials at the values found",
     )
     study.add_argument(
+        "--swarm-seeds",
+        type=_integer(1),
+        metavar="K",
+        help="repeat every swarm search with K seeds (preset: quick 2, paper 3)",
+    )
+    study.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         help="a dask.distributed scheduler to run the fits on",
@@ -175,6 +182,7 @@ def main(argv=None):
             protocols=args.protocol,
             seed=args.seed,
             search_splits=args.search_splits,
+            swarm_seeds=args.swarm_seeds,
             n_jobs=args.n_jobs,
             scheduler=args.scheduler,
             fresh=args.fresh,

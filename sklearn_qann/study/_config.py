@@ -13,12 +13,14 @@ from ._settings import SETTING_NAMES, StudySettings
 #: the robustness section ``robustness_trials`` (0: left out), each on
 #: ``robustness_robots`` = [training robots, test robots] of its own; the
 #: learning curve ``min(learning_trials, n_trials)`` trials (0: left out) at
-#: each of ``learning_sizes`` training robots (at most ``n_train``). The
-#: standardised protocol's swarm stops once its best hold-out RMSE (in
-#: standard deviations of the targets) has not improved by ``swarm_tol`` in
-#: ``swarm_patience`` steps; the paper protocol's runs all its steps, as
-#: published. ``search_splits`` >= 2 adds a search of the paper protocol
-#: whose fitness is the mean over that many hold-out splits (0: left out).
+#: each of ``learning_sizes`` training robots (at most ``n_train``). Every
+#: swarm stops once its best hold-out RMSE (in standard deviations of the
+#: targets) has not improved by ``swarm_tol`` in ``swarm_patience`` steps
+#: (None: all ``n_iterations`` steps, as the paper ran them; at 5000 full
+#: epochs a step of the paper protocol's swarm costs 7-20 s on 2 cores).
+#: Each search runs ``swarm_seeds`` times, with seeds of its own.
+#: ``search_splits`` >= 2 adds a search of the paper protocol whose fitness
+#: is the mean over that many hold-out splits (0: left out).
 #: The paper protocol's swarms train their candidates in ``search_dtype``
 #: (float32: the same picks as float64 at a third of the time); every trial
 #: trains in float64.
@@ -40,6 +42,7 @@ PRESETS = {
         "swarm_tol": 1e-4,
         "search_splits": 0,
         "search_dtype": "float32",
+        "swarm_seeds": 2,
         "protocols": list(PROTOCOLS),
         "seed": 0,
     },
@@ -60,6 +63,7 @@ PRESETS = {
         "swarm_tol": 1e-4,
         "search_splits": 0,
         "search_dtype": "float32",
+        "swarm_seeds": 3,
         "protocols": list(PROTOCOLS),
         "seed": 0,
     },
@@ -73,6 +77,7 @@ _COUNTS = (
     "n_particles",
     "n_iterations",
     "noise_trials",
+    "swarm_seeds",
 )
 #: Settings that only add work of their own: a folder written before they
 #: existed holds none of it, so it resumes (the section is then computed).

@@ -8,6 +8,7 @@ the network learns the way back.
 
 from __future__ import annotations
 
+import numpy as np
 from sklearn.compose import TransformedTargetRegressor
 from sklearn.model_selection import ShuffleSplit
 from sklearn.pipeline import Pipeline
@@ -30,7 +31,8 @@ def network_defaults(network, protocol):
     """Keyword arguments of the network under ``protocol``.
 
     ``"paper"``: full-batch gradient descent for 5000 epochs at the paper's
-    Table 3 learning rate, run to the end (``tol=0``) as published.
+    Table 3 learning rate, every epoch run as published (no stopping rule:
+    ``n_iter_no_change=np.inf``); only a fit that diverges stops.
     ``"standardised"``: L-BFGS, which has no learning rate, for at most
     5000 iterations.
     """
@@ -40,6 +42,7 @@ def network_defaults(network, protocol):
             "learning_rate_init": PAPER_LEARNING_RATES[network],
             "max_iter": 5000,
             "tol": 0.0,
+            "n_iter_no_change": np.inf,
         }
     return {"solver": "lbfgs", "max_iter": 5000}
 

@@ -130,6 +130,7 @@ def run_study(
     swarm_tol=None,
     search_splits=None,
     search_dtype=None,
+    swarm_seeds=None,
     protocols=None,
     seed=None,
     n_jobs=None,
@@ -182,9 +183,9 @@ def run_study(
         The learning curve's paired trials per size (preset: 3; paper: 20;
         at most ``n_trials``); 0 leaves it out.
     swarm_patience : int or None, default=None
-        The standardised protocol's swarm stops after this many steps
-        without an improvement of ``swarm_tol`` (preset: 5); the paper
-        protocol's swarm runs all its steps, as published.
+        Every swarm stops after this many steps without an improvement of
+        ``swarm_tol`` (preset: 5); the paper ran all its 100 steps, which
+        at 5000 full epochs per candidate would take hours on 2 cores.
     swarm_tol : float, default=None
         The improvement that counts, in standard deviations of the targets
         (preset: 1e-4).
@@ -197,6 +198,10 @@ def run_study(
     search_dtype : {"float32", "float64"}, default=None
         The precision the paper protocol's swarms train their candidates in
         (preset: float32); the trials train in float64.
+    swarm_seeds : int, default=None
+        Repeats of every swarm search, each with its own seeds for the
+        swarm, the hold-out split and the network (preset: 2; paper: 3);
+        the randomised trials run at each repeat's value.
     protocols : {"both", "paper", "standardised"} or list, default=None
         Which protocols (preset: both).
     seed : int, default=None

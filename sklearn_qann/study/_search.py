@@ -26,7 +26,14 @@ from ._pipeline import (
     fitted_network,
     make_identification_pipeline,
 )
-from ._tasks import search_keys, seed_of
+from ._tasks import SIZE_PARTICLES, SIZE_SPLITS, search_keys, seed_of
+
+
+def _repeat_seed(settings, key, *use):
+    """The seed of ``use`` for the search's repeat (the first keeps the
+    seeds the study has always used)."""
+    repeat = (key.seed,) if key.seed else ()
+    return seed_of(settings.seed, *use, *repeat)
 
 
 def _search_params(settings, key, P, checkpoint, workspace):
@@ -34,23 +41,28 @@ def _search_params(settings, key, P, checkpoint, workspace):
 
     ``key.splits`` > 1: the fitness is the mean hold-out RMSE over that many
     80/20 splits of the tuning robots (the first is the paper fitness's
-    split), and the swarm stops like the standardised protocol's.
+    split). ``key.size``: over :data:`SIZE_SPLITS` splits of its few robots,
+    with :data:`SIZE_PARTICLES` particles at most.
     """
-    seed = settings.seed
+    if key.size:
+        n_splits = SIZE_SPLITS
+        cv_seed = _repeat_seed(settings, key, "search-cv", "size", key.size)
+    else:
+        n_splits = key.splits
+        cv_seed = _repeat_seed(settings, key, "search-cv")
     search = {
-        "n_particles": settings.n_particles,
+        "n_particles": min(settings.n_particles, SIZE_PARTICLES)
+        if key.size
+        else settings.n_particles,
         "n_iterations": settings.n_iterations,
         # The same swarm and hold-out split for both networks: paired too.
-        "random_state": seed_of(seed, "swarm", key.protocol),
-        "cv": ShuffleSplit(
-            key.splits, test_size=0.2, random_state=seed_of(seed, "search-cv")
-        ),
+        "random_state": _repeat_seed(settings, key, "swarm", key.protocol),
+        "cv": ShuffleSplit(n_splits, test_size=0.2, random_state=cv_seed),
         "n_jobs": workspace.n_jobs,
         "verbose": int(workspace.progress),
         "checkpoint_path": checkpoint,
     }
-    if key.protocol == "standardised" or key.splits > 1:
-        # Our protocols stop a converged swarm; the paper's runs all its steps.
+    if settings.swarm_patience is not None:
         tol = settings.swarm_tol
         if key.protocol == "paper":  # scores in the targets' units, not sds
             tol *= float(np.mean(P.std(axis=0)))
@@ -82,6 +94,8 @@ def run_search(settings, key, P, workspace):
     if store.has(key.record_key):
         return store.load(key.record_key)
     checkpoint = os.path.join(workspace.folder, f"{key.record_key}.ckpt")
+    if key.size:
+        P = P[: key.size]
     # Full-batch gd for 5000 epochs is the paper protocol's cost: its swarm
     # trains in search_dtype; L-BFGS's line searches keep float64.
     dtype = settings.search_dtype if key.protocol == "paper" else None
@@ -89,7 +103,7 @@ def run_search(settings, key, P, workspace):
         key.network,
         key.protocol,
         search=_search_params(settings, key, P, checkpoint, workspace),
-        random_state=seed_of(settings.seed, "search-net"),
+        random_state=_repeat_seed(settings, key, "search-net"),
         max_iter=settings.epochs,
         dtype=dtype,
     )
@@ -118,6 +132,8 @@ def _search_record(key, fitted, dtype):
         "protocol": key.protocol,
         "network": key.network,
         "splits": key.splits,
+        "swarm_seed": key.seed,
+        "size": key.size,
         "dtype": dtype or "float64",
         "param": param,
         "best_value": float(fitted.best_params_[param]),
@@ -156,12 +172,7 @@ def run_searches(settings, P, workspace):
         (param,) = default_search_space(solver, key.protocol)
         done = workspace.store.has(key.record_key)
         if workspace.progress and not done:
-            fitness = f", fitness over {key.splits} splits" if key.splits > 1 else ""
-            workspace.echo(
-                f"Tuning {param} of {key.network}, {key.protocol} protocol{fitness}, "
-                f"by PSO ({settings.n_particles} particles x "
-                f"{settings.n_iterations} steps)"
-            )
+            workspace.echo(f"Tuning {param} by PSO: {key.label[len('search '):]}")
         start = time.perf_counter()
         searches[key] = run_search(settings, key, P, workspace)
         if not done:

@@ -19,6 +19,8 @@ NETWORKS = ("QANN", "CANN")
 TARGETS = ("mass", "inertia")
 #: Each target's unit, as the robot's parameters define it.
 UNITS = {name: param_units()[name] for name in TARGETS}
+#: The label of the trials at the paper's own learning rates.
+TABLE3 = "Table 3 rates"
 #: The paper's robots: mass and inertia uniform on these ranges.
 ROBOT_RANGES = {"mass": (5.0, 20.0), "inertia": (0.1, 0.25)}
 
@@ -56,6 +58,10 @@ class StudySettings:
         0, or the splits of the paper protocol's second fitness.
     search_dtype : {"float32", "float64"}
         The precision of the paper protocol's swarm candidates.
+    swarm_seeds : int
+        How many times each swarm search is repeated, each with a seed of
+        its own (swarm, hold-out split, network); the randomised trials run
+        at every repeat's value.
     protocols : tuple of str
         The protocols run, in :data:`~sklearn_qann.study._pipeline.PROTOCOLS`
         order.
@@ -80,6 +86,7 @@ class StudySettings:
     swarm_tol: float
     search_splits: int
     search_dtype: str
+    swarm_seeds: int
     protocols: tuple
     seed: int
 
@@ -91,7 +98,7 @@ class StudySettings:
             out[f.name] = list(value) if isinstance(value, tuple) else value
         return out
 
-    def random_split(self, fitness_splits=0):
+    def random_split(self, fitness_splits=0, *, swarm_seed=0, table3=False):
         """The label of the randomised splits' trials in ``trials.csv``.
 
         Parameters
@@ -99,15 +106,25 @@ class StudySettings:
         fitness_splits : int, default=0
             0 or 1: the trials at the swarm's paper fitness (one split);
             K >= 2: those at the K-split fitness's value.
+        swarm_seed : int, default=0
+            The repeat of the swarm whose values they train at.
+        table3 : bool, default=False
+            The trials at the paper's own Table 3 learning rates.
 
         Returns
         -------
         label : str
-            ``"200/100 random"``, or ``"200/100 random, 3-split fitness"``.
+            ``"200/100 random"``, ``"200/100 random, 3-split fitness"``,
+            ``"200/100 random, swarm seed 1"`` or
+            ``"200/100 random, Table 3 rates"``.
         """
         label = f"{self.n_train}/{self.n_val} random"
         if fitness_splits > 1:
             label += f", {fitness_splits}-split fitness"
+        if swarm_seed:
+            label += f", swarm seed {swarm_seed}"
+        if table3:
+            label += f", {TABLE3}"
         return label
 
     @property

@@ -44,6 +44,14 @@ def derived_seeds(settings: StudySettings):
         "search_cv": seed_of(seed, "search-cv"),
         "search_network": seed_of(seed, "search-net"),
         "swarm": {p: seed_of(seed, "swarm", p) for p in settings.protocols},
+        "swarm_repeats": [
+            {
+                "swarm": {p: seed_of(seed, "swarm", p, k) for p in settings.protocols},
+                "search_cv": seed_of(seed, "search-cv", k),
+                "search_network": seed_of(seed, "search-net", k),
+            }
+            for k in range(1, settings.swarm_seeds)
+        ],
         "trials": [seed_of(seed, "trial", j) for j in range(settings.n_trials)],
         "robustness": [
             seed_of(seed, "robustness", j) for j in range(settings.robustness_trials)
@@ -53,7 +61,7 @@ def derived_seeds(settings: StudySettings):
 
 @dataclass(frozen=True)
 class SearchKey:
-    """One swarm search: a protocol, a network and its fitness's splits.
+    """One swarm search: a protocol, a network, its fitness and its robots.
 
     Attributes
     ----------
@@ -61,17 +69,34 @@ class SearchKey:
     network : {"QANN", "CANN"}
     splits : int, default=1
         The hold-out splits the fitness averages over: 1 is the paper's.
+    seed : int, default=0
+        Which repeat of the search (``swarm_seeds``): each has its own
+        swarm, hold-out split and network seed.
+    size : int, default=0
+        0: the search tunes on all the tuning robots. n > 0: on the first n
+        of them, with the fitness averaged over :data:`SIZE_SPLITS` splits
+        (the penalty of the learning curve and of the 50/21 split at that
+        training size).
     """
 
     protocol: str
     network: str
     splits: int = 1
+    seed: int = 0
+    size: int = 0
 
     @property
     def name(self):
-        """``paper_QANN`` (``_splits3`` added): the cv_results file's stem."""
-        suffix = f"_splits{self.splits}" if self.splits > 1 else ""
-        return f"{self.protocol}_{self.network}{suffix}"
+        """``paper_QANN`` (``_splits3``, ``_seed1``, ``_n50`` added): the
+        cv_results file's stem."""
+        name = f"{self.protocol}_{self.network}"
+        if self.splits > 1:
+            name += f"_splits{self.splits}"
+        if self.seed:
+            name += f"_seed{self.seed}"
+        if self.size:
+            name += f"_n{self.size}"
+        return name
 
     @property
     def record_key(self):
@@ -81,26 +106,69 @@ class SearchKey:
     @property
     def label(self):
         """The search in words, as the compute log names its phase."""
-        fitness = f", {self.splits}-split fitness" if self.splits > 1 else ""
-        return f"search {self.protocol} {self.network}{fitness}"
+        label = f"search {self.protocol} {self.network}"
+        if self.splits > 1:
+            label += f", {self.splits}-split fitness"
+        if self.seed:
+            label += f", swarm seed {self.seed}"
+        if self.size:
+            label += f", {self.size} robots"
+        return label
+
+
+#: Hold-out splits of the fitness of a search on a few robots (``size``).
+SIZE_SPLITS = 5
+#: Particles of a search on a few robots: its fits are many and noisy.
+SIZE_PARTICLES = 10
+
+
+def tuned_sizes(settings: StudySettings):
+    """The training sizes whose standardised penalty is tuned on its own.
+
+    The learning curve's sizes up to a quarter of ``n_train`` and the 50/21
+    split's 50 training robots; larger sets use the penalty tuned on the
+    ``n_train`` tuning robots (their fitness trains on 80 % of them).
+    """
+    if "standardised" not in settings.protocols:
+        return []
+    sizes = {n for n in settings.learning_sizes if n <= settings.n_train // 4}
+    if settings.learning_trials == 0:
+        sizes = set()
+    return sorted(sizes | {min(50, settings.n_train)})
 
 
 def search_keys(settings: StudySettings):
     """Every search of the study, in the order they run.
 
-    One per protocol and network at the paper's fitness, then, with
-    ``search_splits`` and the paper protocol, one per network at the
-    ``search_splits``-split fitness.
+    One per protocol and network at the paper's fitness, for each of the
+    ``swarm_seeds`` repeats; then, with ``search_splits`` and the paper
+    protocol, one per network at the ``search_splits``-split fitness; then
+    one per network and size of :func:`tuned_sizes` (standardised).
     """
-    keys = [SearchKey(p, n) for p in settings.protocols for n in NETWORKS]
+    keys = [
+        SearchKey(p, n, seed=k)
+        for k in range(settings.swarm_seeds)
+        for p in settings.protocols
+        for n in NETWORKS
+    ]
     if settings.search_splits and "paper" in settings.protocols:
         keys += [SearchKey("paper", n, settings.search_splits) for n in NETWORKS]
+    keys += [
+        SearchKey("standardised", n, size=size)
+        for size in tuned_sizes(settings)
+        for n in NETWORKS
+    ]
     return keys
 
 
 def one_split(searches):
-    """The searches at the paper's one-split fitness, in their order."""
-    return {key: s for key, s in searches.items() if key.splits == 1}
+    """The main searches: the paper's one-split fitness on all the tuning
+    robots, first repeat, in their order."""
+    return {
+        key: s
+        for key, s in searches.items()
+        if key.splits == 1 and key.seed == 0 and key.size == 0
+    }
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +204,9 @@ class Task:
         Whether its record keeps the fit's curves and predictions.
     priority : int, default=0
         Higher starts first.
+    swarm_seed : int or None, default=0
+        The repeat of the swarm search whose values it trains at (None:
+        values no swarm tuned).
     """
 
     kind: str
@@ -151,6 +222,7 @@ class Task:
     variant: str = ""
     details: bool = False
     priority: int = 0
+    swarm_seed: int | None = 0
 
     @property
     def key(self):
@@ -182,6 +254,7 @@ class Task:
             "trial": self.trial,
             "seed": self.seed,
             "noise_mm": self.noise_mm,
+            "swarm_seed": np.nan if self.swarm_seed is None else self.swarm_seed,
             "n_train": n_train,
             "n_val": n_val,
         }

@@ -19,7 +19,6 @@ from ..robot import (
     CarLikeRobotSimulator,
     draw_robots,
     identify_least_squares,
-    make_paper_splits,
     simulate,
     smoothing_window,
 )
@@ -74,16 +73,16 @@ class StudyData:
         Their noise-free features.
     splits : list of (ndarray, ndarray)
         One (train, val) index pair per trial, into ``pool``.
-    grid : tuple of 4 ndarray
-        The paper's 50/21 grid split: robots, features, validation robots,
-        validation features.
+    grids : list of (ndarray, ndarray)
+        One 50/21 split per trial (:func:`stratified_grid`): its training
+        and validation robots, simulated by the trial's task.
     """
 
     tuning: np.ndarray
     pool: np.ndarray
     F_pool: np.ndarray
     splits: list
-    grid: tuple
+    grids: list
 
 
 def plan_data(settings, n_jobs=None):
@@ -112,7 +111,6 @@ def plan_data(settings, n_jobs=None):
         test_size=n_val,
         random_state=seed_of(seed, "splits"),
     )
-    F_grid, F_grid_val, grid, grid_val = make_paper_splits("50/21")
     with threadpool_limits(1):
         F_pool = CarLikeRobotSimulator(n_jobs=n_jobs).transform(pool)
     return StudyData(
@@ -120,19 +118,55 @@ def plan_data(settings, n_jobs=None):
         pool=pool,
         F_pool=F_pool,
         splits=list(splitter.split(pool)),
-        grid=tuple(np.asarray(a) for a in (grid, F_grid, grid_val, F_grid_val)),
+        grids=[
+            _grid_split(np.random.default_rng(seed_of(seed, "grid", j)))
+            for j in range(settings.n_trials)
+        ],
     )
 
 
-def _fit_task(settings, tuned, key, kind, trial, data, size=None):
-    """A task of :func:`run_fit`: search ``key``'s network on one training set.
+#: The 50/21 design: training robots on a 10 x 5 grid of the ranges (mass
+#: x inertia), validation robots on a 7 x 3 grid.
+GRID_SHAPES = ((10, 5), (7, 3))
 
-    ``size``: the learning curve's training size, in the task's key.
+
+def stratified_grid(shape, rng):
+    """One robot drawn uniformly in each cell of a ``shape`` partition of the
+    paper's ranges (mass x inertia): the paper's grid design, randomised.
+
+    Parameters
+    ----------
+    shape : (int, int)
+        Cells along mass and along inertia.
+    rng : Generator
+
+    Returns
+    -------
+    P : ndarray of shape (shape[0] * shape[1], 2)
     """
-    variant = f"-splits{key.splits}" if key.splits > 1 else ""
+    cells = np.stack(
+        np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij"), -1
+    ).reshape(-1, 2)
+    low = np.array([ROBOT_RANGES[t][0] for t in TARGETS])
+    width = np.array([ROBOT_RANGES[t][1] - ROBOT_RANGES[t][0] for t in TARGETS])
+    return low + (cells + rng.random(cells.shape)) * width / np.asarray(shape)
+
+
+def _grid_split(rng):
+    """A 50/21 split of its own: training then validation robots."""
+    return tuple(stratified_grid(shape, rng) for shape in GRID_SHAPES)
+
+
+def _fit_task(
+    settings, key, kind, trial, data, *, params, split, variant="", swarm=True
+):
+    """A task of :func:`run_fit`: ``key``'s network on one training set.
+
+    ``swarm=False``: its values are not a swarm's (no ``swarm_seed``).
+    """
     return Task(
         kind=kind,
-        split=settings.random_split(key.splits) if kind == "random" else kind,
+        split=split,
         protocol=key.protocol,
         network=key.network,
         trial=trial,
@@ -141,12 +175,16 @@ def _fit_task(settings, tuned, key, kind, trial, data, size=None):
         seed=seed_of(settings.seed, "trial", trial),
         noise_mm=0.0,
         epochs=settings.epochs,
-        params=tuned.get(key, {}),
+        params=params,
         data=data,
-        variant=variant if size is None else f"{variant}{size}",
+        variant=variant,
+        swarm_seed=key.seed if swarm else None,
         # Trial 0 of each protocol's randomised splits keeps its curves and
-        # predictions, for the figures.
-        details=kind == "random" and key.splits == 1 and trial == 0,
+        # predictions for the figures, and every trial of the paper
+        # protocol's QANN (a learned and a failed one are drawn).
+        details=kind == "random"
+        and variant == ""
+        and (trial == 0 or (key.protocol == "paper" and key.network == "QANN")),
     )
 
 
@@ -160,19 +198,30 @@ def _pool_data(data, train, val):
     }
 
 
+def _sized(tuned, key, size):
+    """The tuned values at ``size`` training robots: the size's own search
+    (standardised) when it ran, else the main search's."""
+    own = SearchKey(key.protocol, key.network, size=size)
+    return tuned.get(own, tuned.get(key, {}))
+
+
 def plan_trials(settings, data, tuned):
     """Every trial task but the robustness section's, in ``trials.csv`` order.
 
-    Kinds: ``"random"`` (randomised splits, every protocol, at the tuned
-    values; again at the ``search_splits``-split fitness's values when that
-    search ran), ``"50/21"`` (the grid split, the seed varies), ``"noise"``
-    (one task per noise level and trial: it simulates the pool with that
-    noise and fits both networks, under the standardised protocol when it
-    runs, else the paper's, with both least-squares variants of
-    :data:`LEAST_SQUARES` on the same measurements) and ``"learning"``
-    (the learning curve: the first ``size`` robots of trial j's training
-    set, validated on its validation set; the full size is the randomised
-    split's trial itself).
+    Kinds: ``"random"`` (randomised splits: every protocol at each swarm
+    repeat's tuned values; again at the ``search_splits``-split fitness's
+    values when that search ran; the paper protocol at the paper's own
+    Table 3 learning rates), ``"50/21"`` (each trial a stratified grid
+    split of its own, :func:`stratified_grid`), ``"noise"`` (one task per
+    noise level and trial: it simulates the pool with that noise and fits
+    both networks, under the standardised protocol when it runs, else the
+    paper's, with both least-squares variants of :data:`LEAST_SQUARES` on
+    the same measurements) and ``"learning"`` (the learning curve: the
+    first ``size`` robots of trial j's training set, validated on its
+    validation set; the full size is the randomised split's trial itself).
+    The standardised penalty of the 50/21 split and of the learning curve
+    is the one tuned at their training size
+    (:func:`~sklearn_qann.study._tasks.tuned_sizes`) where it was.
 
     Parameters
     ----------
@@ -192,46 +241,83 @@ def plan_trials(settings, data, tuned):
     tasks = [
         _fit_task(
             settings,
-            tuned,
-            SearchKey(protocol, network),
+            key,
             "random",
             trial,
             _pool_data(data, tr, va),
+            params=tuned.get(key, {}),
+            split=settings.random_split(swarm_seed=k),
+            variant=f"-seed{k}" if k else "",
         )
+        for k in range(settings.swarm_seeds)
         for protocol in settings.protocols
         for trial, (tr, va) in splits
-        for network in NETWORKS
+        for key in (SearchKey(protocol, n, seed=k) for n in NETWORKS)
     ]
     tasks += [
-        _fit_task(settings, tuned, key, "random", trial, _pool_data(data, tr, va))
+        _fit_task(
+            settings,
+            key,
+            "random",
+            trial,
+            _pool_data(data, tr, va),
+            params=tuned.get(key, {}),
+            split=settings.random_split(key.splits),
+            variant=f"-splits{key.splits}",
+        )
         for key in tuned
         if key.splits > 1
         for trial, (tr, va) in splits
     ]
-    P, F, P_val, F_val = data.grid
-    grid = {"train": P, "val": P_val, "F_train": F, "F_val": F_val}
+    if "paper" in settings.protocols:
+        # The network's defaults are the paper's Table 3 learning rates.
+        tasks += [
+            _fit_task(
+                settings,
+                SearchKey("paper", network),
+                "random",
+                trial,
+                _pool_data(data, tr, va),
+                params={},
+                split=settings.random_split(table3=True),
+                variant="-table3",
+                swarm=False,
+            )
+            for trial, (tr, va) in splits
+            for network in NETWORKS
+        ]
     tasks += [
-        _fit_task(settings, tuned, SearchKey(protocol, network), "50/21", trial, grid)
+        _fit_task(
+            settings,
+            key,
+            "50/21",
+            trial,
+            {"train": grid[0], "val": grid[1]},
+            params=_sized(tuned, key, len(grid[0])),
+            split="50/21",
+            variant="-stratified",
+        )
         for protocol in settings.protocols
-        for trial in range(settings.n_trials)
-        for network in NETWORKS
+        for trial, grid in enumerate(data.grids)
+        for key in (SearchKey(protocol, n) for n in NETWORKS)
     ]
     tasks += _noise_tasks(settings, data, tuned)
     sizes = [n for n in settings.learning_sizes if n < settings.n_train]
     tasks += [
         _fit_task(
             settings,
-            tuned,
-            SearchKey(protocol, network),
+            key,
             "learning",
             trial,
             _pool_data(data, data.splits[trial][0][:size], data.splits[trial][1]),
-            size=size,
+            params=_sized(tuned, key, size),
+            split="learning",
+            variant=str(size),
         )
         for protocol in settings.protocols
         for size in sizes
         for trial in range(settings.learning_trials)
-        for network in NETWORKS
+        for key in (SearchKey(protocol, n) for n in NETWORKS)
     ]
     return tasks
 
@@ -316,7 +402,7 @@ def run_fit(task):
     """Runner of the ``"random"``, ``"50/21"`` and ``"learning"`` tasks.
 
     ``task.data`` holds ``train`` and ``val`` (robots) and ``F_train`` and
-    ``F_val`` (their features).
+    ``F_val`` (their features; simulated here when it does not).
 
     Returns
     -------
@@ -326,6 +412,11 @@ def run_fit(task):
         See :func:`network_row`.
     """
     d = task.data
+    if "F_train" not in d:  # a 50/21 split: its robots simulated here
+        with threadpool_limits(1):
+            simulator = CarLikeRobotSimulator()
+            d = {**d, "F_train": simulator.transform(d["train"])}
+            d["F_val"] = simulator.transform(d["val"])
     row, details = network_row(
         task, task.network, task.params, d["train"], d["val"], d["F_train"], d["F_val"]
     )
