@@ -32,8 +32,9 @@ COMMAND = "sklearn-qann study --preset paper --out docs/results/paper"
 START = "<!-- paper-results:start -->"
 END = "<!-- paper-results:end -->"
 VERDICT_HEADER = (
-    "| split | protocol | target | verdict | QANN - CANN [95 % CI] | p "
-    "| collapsed QANN / CANN |"
+    "| trials | target | verdict | learned QANN / CANN | McNemar p (Holm) "
+    "| QANN - CANN where both learned [95 % CI] | p (Holm) "
+    "| mean over every trial, QANN / CANN |"
 )
 
 TITLE = "# Results at the paper's scale\n\n"
@@ -49,9 +50,11 @@ This page is the report of the study at the paper's preset, written by
 report, its figures in `figures/`), `trials.csv` (one row per trial, network
 and protocol, every metric), `config.json` (the settings, the seeds, the
 package versions and the machine) and `cv_results/` (each search's
-`cv_results_`). Rerunning the command at the same seed reproduces every
-number below but the timings, and `--trials 3` (into another folder) gives
-the same first three trials, row for row. How to read the report:
+`cv_results_`). Rerunning the command at the same seed and commit on the
+same machine reproduces every number below but the timings, and
+`--trials 3` (into another folder) gives the same first three trials, row
+for row; on another CPU rounding can move a swarm's pick, and the report's swarm seeds
+show how far a verdict moves with it. How to read the report:
 [the study's page](study.md); the quick preset, run by this build:
 [the reproduction page](reproduction.md).
 
@@ -92,20 +95,19 @@ def _section(report_text, title):
 
 
 def verdict_table(report_text):
-    """The Markdown table that opens the report's ``## Verdict`` section.
+    """The verdict table of the report's ``## Verdict`` section.
 
     Raises
     ------
     ValueError
-        If the section is missing or does not open with the verdict table.
+        If the section is missing or holds no verdict table.
     """
     lines = [line.rstrip() for line in _section(report_text, "Verdict")]
-    while lines and not lines[0]:
+    while lines and lines[0] != VERDICT_HEADER:
         lines.pop(0)
-    if not lines or lines[0] != VERDICT_HEADER:
+    if not lines:
         raise ValueError(
-            f"the report's '## Verdict' section does not open with the "
-            f"table {VERDICT_HEADER!r}"
+            f"the report's '## Verdict' section holds no table {VERDICT_HEADER!r}"
         )
     table = []
     for line in lines:
@@ -113,6 +115,15 @@ def verdict_table(report_text):
             break
         table.append(line)
     return "\n".join(table)
+
+
+def summary(report_text):
+    """The bullets of the report's ``## Summary`` section."""
+    return "\n".join(
+        line.rstrip()
+        for line in _section(report_text, "Summary")
+        if line.startswith("- ")
+    )
 
 
 def wall_time(report_text):
@@ -146,9 +157,11 @@ def readme_block(report_text, config=None):
 
         n_trials = PRESETS["paper"]["n_trials"]
     return (
-        f"The paper preset's headline verdicts ({n_trials} paired trials per "
-        f"network and protocol; wall time {wall_time(report_text)}), on "
-        "validation RMSE:\n\n"
+        f"The paper preset's run ({n_trials} paired trials per network and "
+        f"arm; wall time {wall_time(report_text)}), in its report's "
+        "summary:\n\n"
+        f"{summary(report_text)}\n\n"
+        "Its verdicts on validation RMSE:\n\n"
         f"{verdict_table(report_text)}\n\n"
         "The full report, with its tables, figures and compute: "
         "[docs/results/paper/report.md](docs/results/paper/report.md), and "

@@ -128,17 +128,26 @@ def _docs_module(name):
 results = _docs_module("_results")
 
 VERDICT_TABLE = """\
-| split | protocol | target | verdict | QANN - CANN [95 % CI] | p | collapsed QANN / CANN |
-|---|---|---|---|---|---|---|
-| 1000/100 random | paper | mass | QANN better | -3.9 kg [-4.2, -3.6] | 3e-10 | 0 / 100 |
-| 1000/100 random | standardised | inertia | CANN better | +0.00059 kg m^2 [0.00032, 0.00086] | 0.0008 | 0 / 0 |"""
+| trials | target | verdict | learned QANN / CANN | McNemar p (Holm) | QANN - CANN where both learned [95 % CI] | p (Holm) | mean over every trial, QANN / CANN |
+|---|---|---|---|---|---|---|---|
+| 1000/100 random, paper | mass | CANN learns more often | 20 / 100 of 100 | 1.6e-24 (3e-23) | -0.05 kg (-40 %) [-0.07, -0.03], 20 trials | 1e-05 (1e-04) | 3.4 / 0.095 kg |
+| 1000/100 random, paper | inertia | neither learned | 0 / 0 of 100 | 1 (1) | - (0 trials) | - | 0.073 / 0.044 kg m^2 |"""
+SUMMARY = """\
+- Reproduced (1 of 14): QANN is more stable (paper).
+- On the randomised splits under the paper protocol: mass: CANN learns more often."""
 
 FIXTURE_REPORT = f"""\
 # QANN vs CANN: identifying robot mass and inertia
 
 Preset 'paper', seed 0: 100 paired trials per protocol.
 
+## Summary
+
+{SUMMARY}
+
 ## Verdict
+
+A fit learned a target when its validation R^2 is at least 0.5.
 
 {VERDICT_TABLE}
 
@@ -167,11 +176,13 @@ def _fixture_study(folder, config=None):
     return folder
 
 
-def test_readme_block_copies_the_verdict_table_and_the_wall_time():
+def test_readme_block_copies_the_summary_verdict_table_and_wall_time():
     block = results.readme_block(FIXTURE_REPORT, {"settings": {"n_trials": 100}})
     assert f"\n{VERDICT_TABLE}\n" in block  # verbatim, and nothing more of it
+    assert f"\n{SUMMARY}\n" in block
+    assert "A fit learned" not in block  # the section's prose stays in the report
     assert "wall time 3312 s (55.2 min) on 16 cores)" in block
-    assert "100 paired trials per network and protocol" in block
+    assert "100 paired trials per network and arm" in block
     assert "docs/results/paper/report.md" in block
     # Without a config.json, the paper preset's trial count.
     assert "100 paired trials" in results.readme_block(FIXTURE_REPORT)
@@ -179,7 +190,7 @@ def test_readme_block_copies_the_verdict_table_and_the_wall_time():
 
 def test_readme_block_refuses_a_report_without_its_table_or_wall_time():
     no_table = FIXTURE_REPORT.replace(VERDICT_TABLE, "- QANN is better.")
-    with pytest.raises(ValueError, match="does not open with the table"):
+    with pytest.raises(ValueError, match="holds no table"):
         results.readme_block(no_table)
     with pytest.raises(ValueError, match="wall time"):
         results.readme_block(FIXTURE_REPORT.replace("- wall time:", "- time:"))
@@ -217,7 +228,7 @@ def test_results_page_drops_the_title_and_rewrites_the_paths(tmp_path):
     assert "](results/paper/figures/swarm.png)" in text
     assert "](results/paper/trials.csv)" in text
     assert "](https://doi.org/10.3390/x)" in text  # URLs stay
-    assert f"## Verdict\n\n{VERDICT_TABLE}\n" in text
+    assert f"\n\n{VERDICT_TABLE}\n" in text and "## Summary" in text
     assert "- wall time: 3312 s (55.2 min) on 16 cores." in text
 
 

@@ -24,6 +24,7 @@ from ._simulator import (
     reference_steps,
     simulate,
 )
+from ._smoothing import choose_smoothing
 from ._trajectories import Arc, FigureEight, LaneChange, Line, Path, default_path
 
 __all__ = [
@@ -41,6 +42,7 @@ __all__ = [
     "RobotParams",
     "SimulationResult",
     "align_log",
+    "choose_smoothing",
     "default_path",
     "draw_robots",
     "feature_names",

@@ -55,6 +55,10 @@ and each robot's :math:`m` (from the stacked :math:`F_x, F_y` rows) and
 :math:`I_z` (from the :math:`M_z` rows) are their least-squares solutions.
 With ``estimate_viscous=True`` the viscous coefficients are unknowns too
 (:math:`[m, c_u, c_v]` and :math:`[I_z, c_r]`).
+
+``window_length="auto"`` takes the windows from the log itself
+(:func:`~sklearn_qann.robot.choose_smoothing`, :mod:`._smoothing`): one for
+the positions, one for the heading.
 """
 
 from numbers import Real
@@ -64,6 +68,7 @@ from sklearn.utils import Bunch
 
 from ._dynamics import body_forces
 from ._params import RobotParams
+from ._smoothing import choose_smoothing
 
 __all__ = ["identify_least_squares", "least_squares_from_log", "smoothing_window"]
 
@@ -136,6 +141,34 @@ def _check_window(window_length, polyorder, trim, n_t):
     return window_length, polyorder, trim
 
 
+def _resolve_window(result, window_length, polyorder, trim, n_t, weights=None):
+    """``(window_length, polyorder, trim[, heading])`` and the smoothing chosen.
+
+    ``window_length="auto"`` takes the windows of :func:`choose_smoothing`
+    (with the robots' ``weights``), the positions' one and the heading's, and
+    trims by the longer.
+    """
+    if not isinstance(window_length, str):
+        return _check_window(window_length, polyorder, trim, n_t), None
+    if window_length != "auto":
+        raise ValueError(
+            "window_length must be an odd integer >= 3 or 'auto', "
+            f"got {window_length!r}."
+        )
+    if polyorder is not None:
+        raise ValueError(
+            "polyorder must be None with window_length='auto' (the order is "
+            f"chosen with the window), got {polyorder!r}."
+        )
+    smoothing = choose_smoothing(result, weights=weights)
+    heading = (smoothing.heading_window_length, smoothing.heading_polyorder)
+    if trim is None:
+        trim = max(smoothing.window_length, heading[0]) // 2
+    _check_window(*heading, trim, n_t)
+    window = _check_window(smoothing.window_length, smoothing.polyorder, trim, n_t)
+    return (*window, heading), smoothing
+
+
 def _check_params(params, default):
     if params is None:
         return default
@@ -146,11 +179,13 @@ def _check_params(params, default):
     return params
 
 
-def _kinematics(pose, dt, window_length, polyorder, trim):
+def _kinematics(pose, dt, window_length, polyorder, trim, heading=None):
     """Measured pose, body velocities and accelerations on the kept samples.
 
     ``pose`` is (n_robots, n_t, 3); every array returned is (n_robots, n_kept)
-    and ``kept`` is the slice of the samples kept.
+    and ``kept`` is the slice of the samples kept.  ``heading``, a
+    ``(window_length, polyorder)``, differentiates the heading with its own
+    window; ``None`` uses the positions' one.
     """
     # Imported here: scipy.signal costs 0.3 s at start-up, a log's
     # identification needs it only when the log carries its commands.
@@ -159,16 +194,15 @@ def _kinematics(pose, dt, window_length, polyorder, trim):
     n_t = pose.shape[1]
     kept = slice(trim, n_t - trim)
 
-    def deriv(x, order):
-        return savgol_filter(
-            x, window_length, polyorder, deriv=order, delta=dt, axis=1
-        )[:, kept]
+    def deriv(x, order, window=(window_length, polyorder)):
+        return savgol_filter(x, *window, deriv=order, delta=dt, axis=1)[:, kept]
 
+    heading = (window_length, polyorder) if heading is None else heading
     X, Y = pose[..., 0], pose[..., 1]
     psi = np.unwrap(pose[..., 2], axis=1)
     c, s = np.cos(psi[:, kept]), np.sin(psi[:, kept])
-    dX, dY, r = deriv(X, 1), deriv(Y, 1), deriv(psi, 1)
-    ddX, ddY, dr = deriv(X, 2), deriv(Y, 2), deriv(psi, 2)
+    dX, dY, r = deriv(X, 1), deriv(Y, 1), deriv(psi, 1, heading)
+    ddX, ddY, dr = deriv(X, 2), deriv(Y, 2), deriv(psi, 2, heading)
     return Bunch(
         X=X[:, kept],
         Y=Y[:, kept],
@@ -255,19 +289,27 @@ def identify_least_squares(
     result : SimulationResult
         Logs from :func:`simulate`: ``measured_pose``, ``dt`` and, by
         ``forces``, ``body_forces`` or ``control``.
-    window_length : int, default=7
+    window_length : int or "auto", default=7
         Savitzky-Golay window in samples (odd, >= 3).  Small windows suit
         noise-free logs; noisy logs need longer windows (e.g. 41-81 at
-        ``dt = 0.01`` s).
+        ``dt = 0.01`` s).  ``"auto"`` chooses them from the log with
+        :func:`choose_smoothing`, one pair for all the robots of ``result``:
+        the positions' window for the mass rows (velocities and
+        accelerations), the heading's for the yaw rate and its derivative.
+        It runs twice: first with the robots' biases weighted equally, then
+        weighted by the first run's squared estimates (the weights of the
+        RMSE in kg and kg m^2), and returns the second run.
     polyorder : int, default=None
         Polynomial order, < ``window_length``; ``None`` means
-        ``window_length - 1`` (plain high-order finite differences).
+        ``window_length - 1`` (plain high-order finite differences).  Must be
+        ``None`` with ``window_length="auto"``, which chooses it.
     estimate_viscous : bool, default=False
         Also estimate the viscous coefficients instead of using the known
         ones from ``params``.
     trim : int, default=None
         Samples dropped at each end (where the filter is one-sided);
-        ``None`` means ``window_length // 2``.
+        ``None`` means ``window_length // 2`` (of the longer window with
+        ``"auto"``).
     forces : {"true", "commands"}, default="true"
         Where the generalised forces come from.  ``"true"``: the
         simulation's ``body_forces``, computed from the true state, which no
@@ -287,18 +329,21 @@ def identify_least_squares(
         ``mass`` (n_robots,) in kg, ``inertia`` (n_robots,) in kg m^2,
         ``viscous`` (n_robots, 3) ``(c_u, c_v, c_r)`` (the assumed values
         when not estimated), ``relative_error`` (n_robots, 2) of mass and
-        inertia against the simulated truth.
+        inertia against the simulated truth; with ``window_length="auto"``
+        also ``smoothing``, the :func:`choose_smoothing` Bunch used.
 
     Raises
     ------
     ValueError
-        On an unknown ``forces``, an invalid window or too short a log.
+        On an unknown ``forces``, an invalid window (``"auto"`` with a
+        ``polyorder``) or too short a log.
     TypeError
         When ``params`` is not a :class:`RobotParams`.
 
     See Also
     --------
     least_squares_from_log : The ``"commands"`` route on one robot's log.
+    choose_smoothing : The windows of ``window_length="auto"``.
 
     Examples
     --------
@@ -310,12 +355,18 @@ def identify_least_squares(
     >>> est = identify_least_squares(res, forces="commands")
     >>> round(float(est.mass[0]), 4), round(float(est.inertia[0]), 4)
     (8.0, 0.2)
+    >>> noisy = simulate([8.0, 15.0], [0.15, 0.2], noise_std=1e-3, random_state=0)
+    >>> est = identify_least_squares(noisy, window_length="auto")
+    >>> bool(abs(est.relative_error).max() < 0.05)
+    True
     """
     if not (isinstance(forces, str) and forces in FORCES):
         raise ValueError(f"forces must be 'true' or 'commands', got {forces!r}.")
     params = _check_params(params, result.params)
     pose = np.asarray(result.measured_pose)
-    window = _check_window(window_length, polyorder, trim, pose.shape[1])
+    window, smoothing = _resolve_window(
+        result, window_length, polyorder, trim, pose.shape[1]
+    )
     if forces == "true":
         logged = {"tau": np.asarray(result.body_forces)}
     else:
@@ -323,11 +374,26 @@ def identify_least_squares(
     mass, inertia, viscous = _least_squares(
         pose, result.dt, params, window, estimate_viscous, **logged
     )
+    if smoothing is not None:
+        # Once more with the robots weighted by their squared estimates: the
+        # RMSE in kg (kg m^2) weighs heavy robots most, and their windows are
+        # longer.
+        weights = np.column_stack([mass, inertia]) ** 2
+        window_2, smoothing = _resolve_window(
+            result, window_length, polyorder, trim, pose.shape[1], weights
+        )
+        if window_2 != window:
+            mass, inertia, viscous = _least_squares(
+                pose, result.dt, params, window_2, estimate_viscous, **logged
+            )
     truth = np.column_stack([result.mass, result.inertia])
     relative_error = np.column_stack([mass, inertia]) / truth - 1.0
-    return Bunch(
+    estimate = Bunch(
         mass=mass, inertia=inertia, viscous=viscous, relative_error=relative_error
     )
+    if smoothing is not None:
+        estimate.smoothing = smoothing
+    return estimate
 
 
 def _read_log(log):

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ._comparisons import better
+from ._comparisons import outcome
 from ._render import fmt
-from ._settings import TARGETS
+from ._settings import ROBOT_RANGES, TARGETS, UNITS
+from ._tables import PAPER_TABLE4
 
 
 def _find(comps, split, protocol, target):
@@ -44,23 +45,68 @@ def _training_claim(q, c):
     }
 
 
+def _outcome(c):
+    """The comparison's verdict, read before :func:`with_verdicts` too."""
+    return c.get("outcome") or outcome(c)
+
+
+def _qann_ahead(c):
+    """Whether a comparison's verdict favours QANN and QANN mostly learned."""
+    words = _outcome(c)
+    ahead = "QANN learns more often" in words or words.startswith("QANN better")
+    return ahead and c["success"]["rate_a"] >= 0.5 and "CANN" not in words
+
+
+def _learned_words(c):
+    s = c["success"]
+    return f"learned in {s['k_a']} (QANN) and {s['k_b']} (CANN) of {s['n']} trials"
+
+
 def _inertia_claim(inertia):
     """2. Validation RMSE for inertia, 0.125 -> 0.0195 kg m^2."""
-    learned = inertia["mean_a"] < inertia["floor"]
-    ok = better(inertia) == "QANN better" and learned
-    why = (
-        f"QANN significantly lower and below the mean predictor "
-        f"({inertia['floor']:.3g} kg m^2); p = {inertia['p']:.2g}"
-    )
-    if not learned:
-        why += "; QANN learned nothing on inertia"
     return {
         "claim": "QANN validates inertia far better than CANN",
         "paper": "0.0195 against 0.125 kg m^2 (-84.4 %)",
-        "this study": f"{fmt(inertia['mean_a'])} against "
-        f"{fmt(inertia['mean_b'])} kg m^2 ({inertia['pct_diff']:+.0f} %)",
+        "this study": f"{_outcome(inertia)}: {_learned_words(inertia)}; mean "
+        f"{fmt(inertia['mean_a'])} against {fmt(inertia['mean_b'])} kg m^2",
+        "status": _status(_qann_ahead(inertia)),
+        "test": "QANN learns inertia in most trials, and more often than CANN "
+        "or with a lower error where both learn (Holm-corrected)",
+    }
+
+
+def _grid_claim(mass, inertia):
+    """The paper's other configuration: 50 training and 21 validation robots."""
+    return {
+        "claim": "QANN validates better on the 50/21 configuration",
+        "paper": "stated for 50 training and 21 validation robots, no number",
+        "this study": f"mass: {_outcome(mass)}; inertia: {_outcome(inertia)}",
+        "status": _status(_qann_ahead(mass) and _qann_ahead(inertia)),
+        "test": "the verdict favours QANN on both targets",
+    }
+
+
+def _overfitting_claim(q, c):
+    """The paper: CANN overfits (validation error above training error)."""
+    ratios = {
+        name: [
+            (sub[f"val_rmse_{t}"] / sub[f"train_rmse_{t}"]).median() for t in TARGETS
+        ]
+        for name, sub in (("QANN", q), ("CANN", c))
+    }
+    ok = all(b > max(1.1, a) for a, b in zip(ratios["QANN"], ratios["CANN"]))
+    return {
+        "claim": "CANN overfits, QANN generalises",
+        "paper": "CANN shows overfitting tendencies; its own inertia "
+        "numbers are 0.18 training and 0.125 validation kg m^2",
+        "this study": "median validation / training RMSE, QANN / CANN: "
+        + ", ".join(
+            f"{t} {a:.3g} / {b:.3g}"
+            for t, a, b in zip(TARGETS, ratios["QANN"], ratios["CANN"])
+        ),
         "status": _status(ok),
-        "test": why,
+        "test": "CANN's validation error above its training error by more than "
+        "10 % and by more than QANN's, on both targets",
     }
 
 
@@ -151,9 +197,53 @@ def paper_claims(trials, comps, settings):
             claims.append(_inertia_claim(inertia))
         if mass is not None and inertia is not None:
             claims.append(_consistency_claim(mass, inertia))
-        claims += [_convergence_claim(q, c), _stability_claim(q, c)]
+        claims += [
+            _convergence_claim(q, c),
+            _stability_claim(q, c),
+            _overfitting_claim(q, c),
+        ]
+        grid = [_find(comps, "50/21", protocol, t) for t in TARGETS]
+        if None not in grid:
+            claims.append(_grid_claim(*grid))
         out += [{"protocol": protocol, **claim} for claim in claims]
     return pd.DataFrame(out)
+
+
+def _uniform_sd(low, high):
+    """The mean predictor's RMSE on a uniform range: its sd."""
+    return (high - low) / 12**0.5
+
+
+def paper_floor_check():
+    """The paper's own errors against predicting the mean of its ranges.
+
+    Returns
+    -------
+    rows : DataFrame
+        One row per published number: network, what it is, the number, the
+        mean predictor's RMSE on the paper's range (the uniform's sd) and
+        the ratio; a ratio above 1 is worse than predicting the mean.
+    """
+    rows = []
+    for (network, t), numbers in PAPER_TABLE4.items():
+        floor = _uniform_sd(*ROBOT_RANGES[t])
+        for what, value in (
+            ("training, epoch 5000", numbers["train"][5000]),
+            ("validation", numbers["val"]),
+        ):
+            rows.append(
+                {
+                    "network": network,
+                    "target": f"{t} [{UNITS[t]}]",
+                    "paper's RMSE": f"{what}: {value:g}",
+                    "mean predictor": floor,
+                    "ratio": value / floor,
+                    "reading": "worse than predicting the mean"
+                    if value > floor
+                    else f"R^2 = {1 - (value / floor) ** 2:.2f}",
+                }
+            )
+    return pd.DataFrame(rows)
 
 
 def claims_summary(claims):

@@ -73,6 +73,7 @@ _FLAGS = {
     "scheduler": "--scheduler",
     "search_splits": "--search-splits",
     "swarm_seeds": "--swarm-seeds",
+    "search_seeds": "--search-seeds",
 }
 
 
@@ -130,6 +131,12 @@ def build_parser():
         "paper's one split), with trials at the values found",
     )
     study.add_argument(
+        "--search-seeds",
+        type=_integer(1),
+        metavar="S",
+        help="with --search-splits: average that fitness over S network seeds too",
+    )
+    study.add_argument(
         "--swarm-seeds",
         type=_integer(1),
         metavar="K",
@@ -183,6 +190,7 @@ def main(argv=None):
             seed=args.seed,
             search_splits=args.search_splits,
             swarm_seeds=args.swarm_seeds,
+            search_seeds=args.search_seeds,
             n_jobs=args.n_jobs,
             scheduler=args.scheduler,
             fresh=args.fresh,

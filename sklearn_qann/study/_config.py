@@ -16,11 +16,12 @@ from ._settings import SETTING_NAMES, StudySettings
 #: each of ``learning_sizes`` training robots (at most ``n_train``). Every
 #: swarm stops once its best hold-out RMSE (in standard deviations of the
 #: targets) has not improved by ``swarm_tol`` in ``swarm_patience`` steps
-#: (None: all ``n_iterations`` steps, as the paper ran them; at 5000 full
+#: (0 or None: all ``n_iterations`` steps, as the paper ran them; at 5000 full
 #: epochs a step of the paper protocol's swarm costs 7-20 s on 2 cores).
 #: Each search runs ``swarm_seeds`` times, with seeds of its own.
 #: ``search_splits`` >= 2 adds a search of the paper protocol whose fitness
-#: is the mean over that many hold-out splits (0: left out).
+#: is the mean over that many hold-out splits (0: left out), and with
+#: ``search_seeds`` >= 2 over that many network seeds too.
 #: The paper protocol's swarms train their candidates in ``search_dtype``
 #: (float32: the same picks as float64 at a third of the time); every trial
 #: trains in float64.
@@ -41,6 +42,7 @@ PRESETS = {
         "swarm_patience": 5,
         "swarm_tol": 1e-4,
         "search_splits": 0,
+        "search_seeds": 1,
         "search_dtype": "float32",
         "swarm_seeds": 2,
         "protocols": list(PROTOCOLS),
@@ -62,6 +64,7 @@ PRESETS = {
         "swarm_patience": 5,
         "swarm_tol": 1e-4,
         "search_splits": 0,
+        "search_seeds": 1,
         "search_dtype": "float32",
         "swarm_seeds": 3,
         "protocols": list(PROTOCOLS),
@@ -89,7 +92,7 @@ ADDED_SETTINGS = (
 )
 #: Settings whose work is stored under their value: changing them adds work
 #: to a folder and keeps what it holds.
-ADDITIVE_SETTINGS = ("search_splits",)
+ADDITIVE_SETTINGS = ("search_splits", "search_seeds")
 
 
 class StudyError(ValueError):
@@ -196,7 +199,8 @@ def _swarm_settings(settings):
     out = {}
     patience = settings["swarm_patience"]
     if patience is not None:
-        patience = _positive_int("swarm_patience", patience)
+        # 0: no patience, every step runs (None in a preset says the same).
+        patience = _positive_int("swarm_patience", patience, low=0) or None
     out["swarm_patience"] = patience
     tol = settings["swarm_tol"]
     if (
@@ -217,6 +221,14 @@ def _swarm_settings(settings):
             "search_splits",
         )
     out["search_splits"] = splits
+    seeds = _positive_int("search_seeds", settings["search_seeds"])
+    if seeds > 1 and not splits:
+        raise StudyError(
+            f"search_seeds={seeds} needs search_splits >= 2: the seeds average "
+            "the multi-split fitness.",
+            "search_seeds",
+        )
+    out["search_seeds"] = seeds
     if settings["search_dtype"] not in ("float32", "float64"):
         raise StudyError(
             "search_dtype must be 'float32' or 'float64', "

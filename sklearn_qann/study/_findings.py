@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from ._comparisons import better, collapsed_counts, compare
+from ..networks import PAPER_LEARNING_RATES
+from ._comparisons import compare, design_of, outcome
 from ._render import fmt, pm
 from ._robustness import CONDITIONS
 from ._settings import NETWORKS, TARGETS, UNITS, is_main_random
@@ -41,40 +42,62 @@ def learning_rows(trials, settings):
     return rows
 
 
-def _learning_row(protocol, size, t, sub, c):
-    """One row of :func:`learning_table`: ``c`` compares ``sub``'s networks."""
-    q, k = sub[sub.network == "QANN"], sub[sub.network == "CANN"]
-    return {
-        "protocol": protocol,
-        "training robots": int(size),
-        "target": f"{t} [{UNITS[t]}]",
-        "QANN": pm(q[f"val_rmse_{t}"].mean(), q[f"val_rmse_{t}"].std()),
-        "CANN": pm(k[f"val_rmse_{t}"].mean(), k[f"val_rmse_{t}"].std()),
-        "QANN - CANN [95 % CI]": (
-            f"{fmt(c['mean_diff'])} [{fmt(c['ci_low'])}, {fmt(c['ci_high'])}]"
-        ),
-        "p": c["p"],
-        "verdict": better(c),
-        "QANN wins": f"{c['wins_a']}/{c['n']}",
-        "collapsed QANN / CANN": (
-            f"{c['collapsed'].get('QANN', 0)} / {c['collapsed'].get('CANN', 0)}"
-        ),
-        "mean predictor": c["floor"],
-    }
+def learning_comparisons(trials, settings):
+    """QANN against CANN at each training size of the learning curve.
 
+    Each size's trials are compared like a verdict's
+    (:func:`~sklearn_qann.study._comparisons.compare`), by the test of their
+    design (:func:`~sklearn_qann.study._comparisons.design_of`: at small
+    sizes the trials' training sets hardly overlap).
 
-def learning_table(trials, settings):
-    """Validation RMSE of both networks per protocol, size and target."""
+    Returns
+    -------
+    comparisons : list of dict
+        :func:`~sklearn_qann.study._comparisons.compare` results with
+        ``protocol``, ``size`` and ``target``; the plotted difference is
+        the ``conditional`` one (``mean_diff``, ``ci_low``, ``ci_high``
+        and ``n`` copied to the top level of each dict for the figure).
+    """
     rows = learning_rows(trials, settings)
     out = []
+    if rows.empty:
+        return out
     for protocol in settings.protocols:
         for size in sorted(rows.n_train.unique()):
             sub = rows[(rows.protocol == protocol) & (rows.n_train == size)]
             if sub.empty:
                 continue
             for t in TARGETS:
-                c = compare(sub, t, n_train=int(size), n_test=settings.n_val)
-                out.append(_learning_row(protocol, size, t, sub, c))
+                c = compare(sub, t, design_of("learning", settings, int(size)))
+                c.update(protocol=protocol, size=int(size), target=t)
+                c["all"] = {k: c[k] for k in ("mean_diff", "ci_low", "ci_high", "n")}
+                c.update({k: c["conditional"][k] for k in c["all"]})
+                out.append(c)
+    return out
+
+
+def learning_table(comps):
+    """The learning curve's table: one row per protocol, size and target."""
+    out = []
+    for c in comps:
+        s, cond, t = c["success"], c["conditional"], c["target"]
+        out.append(
+            {
+                "protocol": c["protocol"],
+                "training robots": c["size"],
+                "target": f"{t} [{UNITS[t]}]",
+                "learned QANN / CANN": f"{s['k_a']} / {s['k_b']} of {s['n']}",
+                "QANN - CANN where both learned [95 % CI]": (
+                    f"{fmt(cond['mean_diff'])} [{fmt(cond['ci_low'])}, "
+                    f"{fmt(cond['ci_high'])}]"
+                    if cond["n"] >= 2
+                    else "-"
+                ),
+                "test": cond["test"],
+                "p (Holm)": cond.get("p_holm", cond["p"]),
+                "verdict": outcome(c),
+            }
+        )
     return pd.DataFrame(out)
 
 
@@ -140,13 +163,45 @@ def learning_findings(trials, settings):
 # ----------------------------------------------------------------- fragility
 
 
-def fragility_table(trials, searches, settings):
-    """Each tuned learning rate of the paper protocol and its trials' fate.
+def _value_sources(searches, settings):
+    """``(protocol, network, source, value, split)`` of every value the
+    randomised trials ran at: each swarm seed's, the multi-split fitness's
+    and the paper's Table 3 rate."""
+    out = []
+    for key, record in searches.items():
+        if key.size:
+            continue
+        source = (
+            f"swarm seed {key.seed}"
+            if key.splits == 1
+            else f"swarm over {key.splits} splits"
+            + (f" and {key.seeds} network seeds" if key.seeds > 1 else "")
+        )
+        split = settings.random_split(
+            key.splits, fitness_seeds=key.seeds, swarm_seed=key.seed
+        )
+        out.append((key.protocol, key.network, source, record["best_value"], split))
+    if "paper" in settings.protocols:
+        out += [
+            (
+                "paper",
+                network,
+                "the paper's Table 3",
+                PAPER_LEARNING_RATES[network],
+                settings.random_split(table3=True),
+            )
+            for network in NETWORKS
+        ]
+    return out
 
-    One row per network and fitness: the paper's (one hold-out split and
-    one seed) and, when the study ran it, the mean over ``search_splits``
-    hold-out splits; with the swarm's steps and the trials at that value
-    (the randomised splits): collapsed fits and validation RMSE.
+
+def fragility_table(trials, searches, settings):
+    """Each value the randomised trials ran at, and how they fared.
+
+    One row per protocol, network and value: each swarm seed's, the
+    multi-split fitness's when it ran, and the paper's Table 3 learning
+    rate; with how often the trials at it learned each target and their
+    validation RMSE where they did.
 
     Parameters
     ----------
@@ -160,44 +215,76 @@ def fragility_table(trials, searches, settings):
     Returns
     -------
     table : DataFrame
-        Empty when the paper protocol did not run.
     """
     out = []
-    for network in NETWORKS:
-        for key, record in searches.items():
-            if key.protocol != "paper" or key.network != network:
-                continue
-            sub = trials[
-                (trials.split == settings.random_split(key.splits))
-                & (trials.protocol == "paper")
-                & (trials.network == network)
-            ]
-            if sub.empty:
-                continue
-            out.append(_fragility_row(key, record, sub))
+    sources = sorted(
+        _value_sources(searches, settings),
+        key=lambda r: (r[0] != "paper", NETWORKS.index(r[1])),
+    )
+    for protocol, network, source, value, split in sources:
+        sub = trials[
+            (trials.split == split)
+            & (trials.protocol == protocol)
+            & (trials.network == network)
+        ]
+        if sub.empty:
+            continue
+        row = {
+            "protocol, network": f"{protocol}, {network}",
+            "value from": source,
+            "value": value,
+        }
+        for t in TARGETS:
+            k = int(sub[f"learned_{t}"].astype(bool).sum())
+            row[f"learned {t}"] = f"{k}/{len(sub)}"
+        for t in TARGETS:
+            done = sub[sub[f"learned_{t}"].astype(bool)][f"val_rmse_{t}"]
+            row[f"validation {t} where learned [{UNITS[t]}]"] = (
+                pm(done.mean(), done.std()) if len(done) else "-"
+            )
+        out.append(row)
     return pd.DataFrame(out)
 
 
-def _fragility_row(key, record, sub):
-    """One row of :func:`fragility_table`: ``sub`` are the search's trials."""
-    n = len(sub)
-    row = {
-        "network": key.network,
-        "fitness": "one split (the paper's)"
-        if key.splits == 1
-        else f"mean over {key.splits} splits",
-        "learning rate": record["best_value"],
-        "swarm steps": record.get("n_steps", len(record["convergence_curve"])),
-        "candidates collapsed": f"{record['n_collapsed']}/{len(record['scores'])}",
-        "trials": n,
-    }
-    for t in TARGETS:
-        k = collapsed_counts(sub, t).get(key.network, 0)
-        row[f"collapsed {t}"] = f"{k}/{n} ({100 * k / n:.0f} %)"
-        row[f"validation {t} [{UNITS[t]}]"] = pm(
-            sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
+def size_penalties(searches):
+    """The standardised penalty tuned at each small training size."""
+    rows = {}
+    for key, record in searches.items():
+        if key.size:
+            rows.setdefault(key.size, {"training robots": key.size})[
+                f"{key.network} L2 penalty"
+            ] = record["best_value"]
+    return pd.DataFrame([rows[n] for n in sorted(rows)])
+
+
+def noise_findings(trials):
+    """Least squares over the noise sweep: whether more noise ever helps."""
+    rows = trials[(trials.split == "noise") & trials.network.str.startswith("LS")]
+    out = []
+    for network, sub in rows.groupby("network", sort=False):
+        means = sub.groupby("noise_mm")["val_rmse_mass"].mean()
+        levels = means.index.to_numpy()
+        better = [
+            (lo, hi) for lo, hi in zip(levels[:-1], levels[1:]) if means[hi] < means[lo]
+        ]
+        label = (
+            "least squares (logged commands)"
+            if network == "LS-cmd"
+            else ("least squares (true forces)")
         )
-    return row
+        if better:
+            out.append(
+                f"{label}: its mass error falls from {fmt(means[better[0][0]])} kg at "
+                f"{better[0][0]:g} mm to {fmt(means[better[0][1]])} kg at "
+                f"{better[0][1]:g} mm: more noise should never help; its smoothing "
+                "does not follow the noise there."
+            )
+        else:
+            out.append(
+                f"{label}: its mass error grows with the noise at every step "
+                f"({', '.join(f'{fmt(v)} kg at {n:g} mm' for n, v in means.items())})."
+            )
+    return out
 
 
 # ---------------------------------------------------------------- robustness

@@ -17,6 +17,7 @@ from sklearn.preprocessing import StandardScaler
 from ..networks import PAPER_LEARNING_RATES, CANNRegressor, QANNRegressor
 from ..robot import CarLikeRobotSimulator
 from ..search import PAPER_PSO_SETTINGS, PSOSearchCV, Real
+from ._seeds import SeedAveraged
 
 NETWORKS = {"QANN": QANNRegressor, "CANN": CANNRegressor}
 PROTOCOLS = ("paper", "standardised")
@@ -68,7 +69,7 @@ def _check_choice(name, value, options):
     return value
 
 
-def _build_search(network, search, protocol, solver):
+def _build_search(network, search, protocol, solver, seeds=None):
     if search == "paper":
         settings = {**PAPER_PSO_SETTINGS}
     elif isinstance(search, dict):
@@ -79,6 +80,11 @@ def _build_search(network, search, protocol, solver):
             f"got {search!r}."
         )
     space = settings.pop("param_space", None) or default_search_space(solver, protocol)
+    if seeds is not None:
+        # The network sits in SeedAveraged, whose score is the fitness.
+        network = SeedAveraged(network, seeds=tuple(seeds))
+        space = {f"estimator__{name}": dim for name, dim in space.items()}
+        settings.setdefault("scoring", None)
     settings.setdefault("scoring", "neg_root_mean_squared_error")
     # One hold-out split, the paper's fitness on data the fit did not see.
     settings.setdefault("cv", ShuffleSplit(n_splits=1, test_size=0.2, random_state=0))
@@ -95,6 +101,7 @@ def make_identification_pipeline(
     simulator=None,
     *,
     memory=None,
+    network_seeds=None,
     **network_params,
 ):
     """The study's estimator, from robot parameters back to themselves.
@@ -132,6 +139,11 @@ def make_identification_pipeline(
         The Pipeline's cache: the simulated features of a training set are
         computed once and reused, e.g. by every candidate of a
         :class:`~sklearn.model_selection.GridSearchCV` over this pipeline.
+    network_seeds : sequence of int or None, default=None
+        With ``search`` under the paper protocol: each candidate is fitted
+        once per seed and scored by the mean of their RMSEs (the fitness
+        averaged over network seeds as well as the cv splits); the searched
+        parameters are then named ``estimator__<name>``.
     **network_params
         Override the network's defaults (:func:`network_defaults`), e.g.
         ``max_iter=500``, ``random_state=0``.
@@ -169,8 +181,13 @@ def make_identification_pipeline(
         net = NETWORKS[network](**params)
     except TypeError as exc:
         raise ValueError(f"network_params: {exc}") from None
+    if network_seeds is not None and (search is None or protocol != "paper"):
+        raise ValueError(
+            "network_seeds needs search= under the paper protocol, got "
+            f"search={search!r}, protocol={protocol!r}."
+        )
     if search is not None:
-        net = _build_search(net, search, protocol, params["solver"])
+        net = _build_search(net, search, protocol, params["solver"], network_seeds)
     scale = StandardScaler() if protocol == "standardised" else "passthrough"
     pipe = Pipeline(
         [("simulate", simulator), ("scale", scale), ("network", net)], memory=memory

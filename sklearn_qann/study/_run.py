@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import shutil
@@ -14,6 +15,7 @@ from sklearn.utils import Bunch
 
 from ._compute import ComputeLog, environment
 from ._config import StudyError, differing_settings, make_settings
+from ._cusp import run_cusp
 from ._execute import Workspace, run_tasks
 from ._figures import draw_figures
 from ._report import write_report
@@ -107,7 +109,12 @@ def _compute(settings, workspace):
     tasks = plan_trials(settings, data, tuned) + plan_robustness(settings, tuned)
     n_new = sum(not workspace.store.has(t.key) for t in tasks)
     records = run_tasks(tasks, workspace, f"trials ({n_new} tasks)")
-    return searches, tasks, records
+    new = not workspace.store.has("cusp_standardised_QANN_trial000")
+    t0 = time.perf_counter()
+    cusp = run_cusp(settings, data, tuned, workspace.store)
+    if new and cusp is not None:
+        workspace.log.phase("the output kink's test", time.perf_counter() - t0)
+    return searches, tasks, records, cusp
 
 
 def run_study(
@@ -129,6 +136,7 @@ def run_study(
     swarm_patience=None,
     swarm_tol=None,
     search_splits=None,
+    search_seeds=None,
     search_dtype=None,
     swarm_seeds=None,
     protocols=None,
@@ -184,7 +192,7 @@ def run_study(
         at most ``n_trials``); 0 leaves it out.
     swarm_patience : int or None, default=None
         Every swarm stops after this many steps without an improvement of
-        ``swarm_tol`` (preset: 5); the paper ran all its 100 steps, which
+        ``swarm_tol`` (preset: 5); 0 runs every step; the paper ran all its 100 steps, which
         at 5000 full epochs per candidate would take hours on 2 cores.
     swarm_tol : float, default=None
         The improvement that counts, in standard deviations of the targets
@@ -192,9 +200,13 @@ def run_study(
     search_splits : int, default=None
         0 (preset) or K >= 2: also tune the paper protocol's learning rates
         with a fitness that is the mean hold-out RMSE over K random 80/20
-        splits (stopped like the standardised swarm), and run the randomised
-        trials at those values. Its work adds to a folder without
-        replacing any.
+        splits, and run the randomised trials at those values. Its work
+        adds to a folder without replacing any.
+    search_seeds : int, default=None
+        1 (preset) or S >= 2 (with ``search_splits``): that fitness is the
+        mean over S network seeds as well as the K splits, so a learning
+        rate only one seed's initial weights handle scores badly. Its work
+        adds to a folder too.
     search_dtype : {"float32", "float64"}, default=None
         The precision the paper protocol's swarms train their candidates in
         (preset: float32); the trials train in float64.
@@ -258,11 +270,13 @@ def run_study(
     )
     try:
         with backend:
-            searches, tasks, records = _compute(settings, workspace)
+            searches, tasks, records, cusp = _compute(settings, workspace)
     finally:
         if client is not None:
             client.close()
-    results = _write_outputs(out, settings, searches, tasks, records, workspace.log)
+    results = _write_outputs(
+        out, settings, searches, tasks, records, workspace.log, cusp
+    )
     seconds = time.perf_counter() - start
     if progress:
         _summarise(results, out, seconds, echo)
@@ -280,7 +294,7 @@ def run_study(
     )
 
 
-def _write_outputs(out, settings, searches, tasks, records, log):
+def _write_outputs(out, settings, searches, tasks, records, log, cusp=None):
     """trials.csv, cv_results/, the figures and the report; the results."""
     trials = trials_frame(records)
     write_atomic(os.path.join(out, "trials.csv"), trials.to_csv(index=False))
@@ -289,16 +303,19 @@ def _write_outputs(out, settings, searches, tasks, records, log):
         cv = pd.DataFrame(**s["cv_results"])
         path = os.path.join(out, "cv_results", f"{key.name}.csv")
         write_atomic(path, cv.to_csv(index=False))
+    results = StudyResults.collect(
+        settings, searches, trials, records, {}, log.invocations, cusp=cusp
+    )
     figures = draw_figures(
         os.path.join(out, "figures"),
         settings,
         searches,
         trials,
         trial_details(tasks, records),
+        comparisons=results.learning_comparisons,
+        cusp=cusp,
     )
-    results = StudyResults.collect(
-        settings, searches, trials, records, figures, log.invocations
-    )
+    results = dataclasses.replace(results, figures=figures)
     write_report(out, results)
     return results
 

@@ -106,6 +106,11 @@ def run_search(settings, key, P, workspace):
         random_state=_repeat_seed(settings, key, "search-net"),
         max_iter=settings.epochs,
         dtype=dtype,
+        network_seeds=[
+            _repeat_seed(settings, key, "search-net", s) for s in range(key.seeds)
+        ]
+        if key.seeds > 1
+        else None,
     )
     start = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
@@ -123,7 +128,8 @@ def run_search(settings, key, P, workspace):
 
 def _search_record(key, fitted, dtype):
     """What a fitted search's record keeps (all but its seconds)."""
-    (param,) = fitted.param_space
+    (name,) = fitted.param_space
+    param = name.rpartition("__")[2]  # a SeedAveraged network's estimator__
     results = fitted.cv_results_
     cv = pd.DataFrame(results).drop(columns="params")
     cv.insert(0, "params", [json.dumps(p) for p in results["params"]])
@@ -132,16 +138,17 @@ def _search_record(key, fitted, dtype):
         "protocol": key.protocol,
         "network": key.network,
         "splits": key.splits,
+        "seeds": key.seeds,
         "swarm_seed": key.seed,
         "size": key.size,
         "dtype": dtype or "float64",
         "param": param,
-        "best_value": float(fitted.best_params_[param]),
+        "best_value": float(fitted.best_params_[name]),
         "best_score": float(fitted.best_score_),
         "convergence_curve": fitted.convergence_curve_.tolist(),
         "n_steps": len(fitted.convergence_curve_),
         "stopped_early": bool(fitted.stopped_early_),
-        "values": [float(p[param]) for p in results["params"]],
+        "values": [float(p[name]) for p in results["params"]],
         "scores": np.asarray(results["mean_test_score"], dtype=float).tolist(),
         "n_diverged": int(np.sum(results["diverged"])),
         "n_collapsed": int(np.sum(results["collapsed"])),
@@ -172,7 +179,7 @@ def run_searches(settings, P, workspace):
         (param,) = default_search_space(solver, key.protocol)
         done = workspace.store.has(key.record_key)
         if workspace.progress and not done:
-            workspace.echo(f"Tuning {param} by PSO: {key.label[len('search '):]}")
+            workspace.echo(f"Tuning {param} by PSO: {key.label[len('search ') :]}")
         start = time.perf_counter()
         searches[key] = run_search(settings, key, P, workspace)
         if not done:

@@ -56,6 +56,9 @@ class StudySettings:
         The improvement that counts (standard deviations of the targets).
     search_splits : int
         0, or the splits of the paper protocol's second fitness.
+    search_seeds : int
+        The network seeds that second fitness averages over as well (1:
+        the search's one seed).
     search_dtype : {"float32", "float64"}
         The precision of the paper protocol's swarm candidates.
     swarm_seeds : int
@@ -85,6 +88,7 @@ class StudySettings:
     swarm_patience: int | None
     swarm_tol: float
     search_splits: int
+    search_seeds: int
     search_dtype: str
     swarm_seeds: int
     protocols: tuple
@@ -98,7 +102,9 @@ class StudySettings:
             out[f.name] = list(value) if isinstance(value, tuple) else value
         return out
 
-    def random_split(self, fitness_splits=0, *, swarm_seed=0, table3=False):
+    def random_split(
+        self, fitness_splits=0, *, fitness_seeds=1, swarm_seed=0, table3=False
+    ):
         """The label of the randomised splits' trials in ``trials.csv``.
 
         Parameters
@@ -106,6 +112,8 @@ class StudySettings:
         fitness_splits : int, default=0
             0 or 1: the trials at the swarm's paper fitness (one split);
             K >= 2: those at the K-split fitness's value.
+        fitness_seeds : int, default=1
+            The network seeds that fitness averages over.
         swarm_seed : int, default=0
             The repeat of the swarm whose values they train at.
         table3 : bool, default=False
@@ -121,6 +129,8 @@ class StudySettings:
         label = f"{self.n_train}/{self.n_val} random"
         if fitness_splits > 1:
             label += f", {fitness_splits}-split fitness"
+        if fitness_seeds > 1:
+            label += f" over {fitness_seeds} seeds"
         if swarm_seed:
             label += f", swarm seed {swarm_seed}"
         if table3:

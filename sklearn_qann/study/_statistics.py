@@ -1,12 +1,15 @@
 """QANN against CANN over paired trials: differences, intervals and tests.
 
-Pure functions on arrays. With randomised splits the training sets of
+Pure functions on arrays. Each comparison's test follows its design
+(:data:`DESIGNS`): with randomised splits of one pool the training sets of
 different trials overlap, so the paired differences are correlated and the
 plain paired tests are over-confident; Nadeau & Bengio's corrected resampled
-t-test inflates the variance by ``1/J + n_test/n_train`` and is the one a
-verdict over randomised splits rests on. With a fixed split (only the seed
-varies) the trials are independent given the split and the Wilcoxon
-signed-rank test is sound.
+t-test inflates the variance by ``1/J + n_test/n_train``. Where every trial
+draws robots of its own (training sets that do not overlap) the trials are
+independent and the paired t-test is sound; with one fixed split (only the
+seed varies) the Wilcoxon signed-rank test is. Whether a fit learned at all
+is compared by McNemar's exact test on the paired outcomes, and the report's
+tests are corrected together by Holm's step-down method (:func:`holm`).
 """
 
 from __future__ import annotations
@@ -18,12 +21,23 @@ import numpy as np
 from scipy import stats
 
 ALPHA = 0.05
+#: A fit learned a target when its validation R^2 against the mean
+#: predictor (the training targets' mean) is at least this.
+LEARNED_R2 = 0.5
 #: The power at which :func:`paired_comparison` reports the smallest
 #: difference its test could detect.
 POWER = 0.8
 
 
-def paired_comparison(a, b, *, n_train=None, n_test=None, level=0.95):
+#: Each design and the test its verdict rests on.
+DESIGNS = {
+    "overlapping": "corrected resampled t-test",
+    "independent": "paired t-test",
+    "fixed": "Wilcoxon signed-rank",
+}
+
+
+def paired_comparison(a, b, *, n_train=None, n_test=None, design=None, level=0.95):
     """Compare paired samples ``a`` (QANN) and ``b`` (CANN); lower is better.
 
     Pairs with a NaN on either side are dropped (and counted).
@@ -33,9 +47,14 @@ def paired_comparison(a, b, *, n_train=None, n_test=None, level=0.95):
     a, b : array-like of shape (n_trials,)
         The metric of each trial for the two methods.
     n_train, n_test : int or None
-        Training and test sizes of randomised splits: given, the interval
-        and the t-test use Nadeau & Bengio's corrected variance; None means
-        a fixed split (plain paired t interval).
+        Training and test sizes of randomised splits of one pool (the
+        ``"overlapping"`` design's correction).
+    design : {"overlapping", "independent", "fixed"} or None, default=None
+        ``"overlapping"``: randomised splits of one pool, Nadeau & Bengio's
+        corrected variance (needs the sizes); ``"independent"``: every
+        trial on robots of its own, the paired t-test; ``"fixed"``: one
+        split, the Wilcoxon signed-rank test (a plain t interval). None:
+        ``"overlapping"`` when the sizes are given, else ``"fixed"``.
     level : float, default=0.95
         Confidence level of the interval.
 
@@ -50,8 +69,19 @@ def paired_comparison(a, b, *, n_train=None, n_test=None, level=0.95):
         ``p`` (its p-value), ``se`` (the standard error of the mean
         difference, corrected when the sizes are given) and ``mdd`` (the
         smallest true difference the t-test detects with probability
-        :data:`POWER` at :data:`ALPHA`: ``(t_{1-alpha/2} + t_{power}) se``).
+        :data:`POWER` at :data:`ALPHA`: ``(t_{1-alpha/2} + t_{power}) se``),
+        ``mdd_limit`` (under the overlapping design, the ``mdd`` no number
+        of trials can go below: the overlap term of the variance alone;
+        NaN otherwise) and ``design``.
     """
+    if design is None:
+        design = (
+            "overlapping" if n_train is not None and n_test is not None else "fixed"
+        )
+    if design not in DESIGNS:
+        raise ValueError(f"design must be one of {list(DESIGNS)}, got {design!r}.")
+    if design == "overlapping" and (n_train is None or n_test is None):
+        raise ValueError("design 'overlapping' needs n_train and n_test.")
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     keep = np.isfinite(a) & np.isfinite(b)
     a, b = a[keep], b[keep]
@@ -70,7 +100,9 @@ def paired_comparison(a, b, *, n_train=None, n_test=None, level=0.95):
     out["pct_diff"] = (
         100 * out["mean_diff"] / out["mean_b"] if n and out["mean_b"] else math.nan
     )
-    corrected = n_train is not None and n_test is not None
+    corrected = design == "overlapping"
+    out["design"] = design
+    out["mdd_limit"] = math.nan
     if n >= 2:
         var = np.var(d, ddof=1)
         factor = (1 / n + n_test / n_train) if corrected else 1 / n
@@ -78,6 +110,11 @@ def paired_comparison(a, b, *, n_train=None, n_test=None, level=0.95):
         q = stats.t.ppf(0.5 + level / 2, df=n - 1)
         out["se"] = se
         out["mdd"] = minimal_detectable_difference(se, n - 1)
+        if corrected:
+            out["mdd_limit"] = float(
+                (stats.norm.ppf(1 - ALPHA / 2) + stats.norm.ppf(POWER))
+                * math.sqrt(var * n_test / n_train)
+            )
         out["ci_low"], out["ci_high"] = (
             out["mean_diff"] - q * se,
             out["mean_diff"] + q * se,
@@ -91,9 +128,129 @@ def paired_comparison(a, b, *, n_train=None, n_test=None, level=0.95):
         out["ci_low"] = out["ci_high"] = out["t_p"] = math.nan
         out["se"] = out["mdd"] = math.nan
     out["wilcoxon_p"] = _wilcoxon(d)
-    out["test"] = "corrected resampled t-test" if corrected else "Wilcoxon signed-rank"
-    out["p"] = out["t_p"] if corrected else out["wilcoxon_p"]
+    out["test"] = DESIGNS[design]
+    out["p"] = out["wilcoxon_p"] if design == "fixed" else out["t_p"]
     return out
+
+
+def wilson_interval(k, n, level=0.95):
+    """Wilson's score interval of a proportion ``k / n``.
+
+    Examples
+    --------
+    >>> low, high = wilson_interval(20, 100)
+    >>> round(low, 3), round(high, 3)
+    (0.133, 0.289)
+    """
+    if n == 0:
+        return math.nan, math.nan
+    z = stats.norm.ppf(0.5 + level / 2)
+    p = k / n
+    centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
+    half = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
+def paired_success(a, b, *, level=0.95):
+    """How often each method learned, and McNemar's exact test of the pairs.
+
+    Parameters
+    ----------
+    a, b : array-like of bool, shape (n_trials,)
+        Whether QANN (``a``) and CANN (``b``) learned, trial by trial.
+    level : float, default=0.95
+        Level of the Wilson intervals of the two rates.
+
+    Returns
+    -------
+    result : dict
+        ``n``, ``k_a``, ``k_b`` (trials learned), ``rate_a``, ``rate_b``,
+        ``low_a``, ``high_a``, ``low_b``, ``high_b`` (Wilson intervals),
+        ``only_a``, ``only_b`` (the discordant pairs), ``both``, ``test``
+        and ``p`` (two-sided exact McNemar: a binomial test of the
+        discordant pairs; 1 when there are none).
+
+    Examples
+    --------
+    >>> r = paired_success([1, 1, 0, 0, 0], [1, 1, 1, 1, 1])
+    >>> r["k_a"], r["k_b"], r["only_b"], round(r["p"], 3)
+    (2, 5, 3, 0.25)
+    """
+    a = np.asarray(a, dtype=bool)
+    b = np.asarray(b, dtype=bool)
+    n = int(a.size)
+    out = {"n": n, "k_a": int(a.sum()), "k_b": int(b.sum()), "test": "McNemar exact"}
+    for side, k in (("a", out["k_a"]), ("b", out["k_b"])):
+        out[f"rate_{side}"] = k / n if n else math.nan
+        out[f"low_{side}"], out[f"high_{side}"] = wilson_interval(k, n, level)
+    out["only_a"] = int((a & ~b).sum())
+    out["only_b"] = int((b & ~a).sum())
+    out["both"] = int((a & b).sum())
+    discordant = out["only_a"] + out["only_b"]
+    out["p"] = (
+        float(stats.binomtest(out["only_a"], discordant, 0.5).pvalue)
+        if discordant
+        else (1.0 if n else math.nan)
+    )
+    return out
+
+
+def holm(pvalues):
+    """Holm's step-down adjustment of a family of p-values (NaN left out).
+
+    Parameters
+    ----------
+    pvalues : array-like of shape (m,)
+
+    Returns
+    -------
+    adjusted : ndarray of shape (m,)
+        ``min(1, max_{j <= i} (m - j + 1) p_(j))`` in the original order,
+        ``m`` counting the finite p-values; NaN where ``pvalues`` is.
+
+    Examples
+    --------
+    >>> holm([0.01, 0.04, 0.03, float("nan")]).round(3).tolist()
+    [0.03, 0.06, 0.06, nan]
+    """
+    p = np.asarray(pvalues, dtype=float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    m = ok.size
+    if m == 0:
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    scaled = np.minimum(1.0, np.maximum.accumulate(p[order] * (m - np.arange(m))))
+    out[order] = scaled
+    return out
+
+
+def learned(rmse, floor, *, r2=LEARNED_R2):
+    """Whether each fit learned its target: ``1 - (rmse / floor)^2 >= r2``.
+
+    Parameters
+    ----------
+    rmse : array-like
+        Validation RMSE of each fit (NaN: a fit that failed with an error).
+    floor : array-like
+        The mean predictor's validation RMSE on the same robots.
+    r2 : float, default=LEARNED_R2
+        The validation R^2 a fit must reach.
+
+    Returns
+    -------
+    learned : ndarray of bool
+        False where ``rmse`` is NaN.
+
+    Examples
+    --------
+    >>> learned([0.1, 0.8, float("nan")], [1.0, 1.0, 1.0]).tolist()
+    [True, False, False]
+    """
+    rmse, floor = np.asarray(rmse, dtype=float), np.asarray(floor, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ok = 1 - (rmse / floor) ** 2 >= r2
+    return np.asarray(ok & np.isfinite(rmse), dtype=bool)
 
 
 def minimal_detectable_difference(se, df, *, alpha=ALPHA, power=POWER):
@@ -195,75 +352,75 @@ def _wilcoxon(d):
     return float(stats.wilcoxon(d).pvalue)
 
 
-def verdict(
-    comparison, *, target, unit, context, floor=None, collapsed=None, alpha=ALPHA
-):
-    """One plain sentence: which network is better, by how much, how sure.
+def _pct(x):
+    return f"{100 * x:.0f} %"
 
-    ``comparison`` is a :func:`paired_comparison` result of QANN (a)
-    against CANN (b) on an error metric (lower is better). ``floor``, the
-    mean predictor's error, and ``collapsed``, the number of trials in which
-    each network's output collapsed to a constant (``{"QANN": k, "CANN":
-    k}``), flag a network that learned nothing, in the same sentence as the
-    verdict. A verdict of no difference states the smallest difference the
-    test could have detected (:func:`minimal_detectable_difference`).
+
+def _success_words(s):
+    """How often each network learned, with Wilson intervals and McNemar."""
+    rates = ", ".join(
+        f"{name} learned in {s[f'k_{side}']} of {s['n']} trials "
+        f"({_pct(s[f'low_{side}'])}-{_pct(s[f'high_{side}'])})"
+        for name, side in (("QANN", "a"), ("CANN", "b"))
+    )
+    return f"{rates}; McNemar exact p = {s['p']:.2g}" + (
+        f" (Holm {s['p_holm']:.2g})" if "p_holm" in s else ""
+    )
+
+
+def _difference_words(c, unit, where):
+    """The paired difference of one comparison, with its test."""
+    holm_p = f" (Holm {c['p_holm']:.2g})" if "p_holm" in c else ""
+    return (
+        f"{where}: mean paired difference QANN - CANN {c['mean_diff']:+.3g} {unit} "
+        f"({c['pct_diff']:+.1f} %), 95 % CI [{c['ci_low']:.3g}, {c['ci_high']:.3g}], "
+        f"{c['test']} p = {c['p']:.2g}{holm_p}; QANN lower in {c['wins_a']} of "
+        f"{c['n']}"
+    )
+
+
+def _power_words(c, unit):
+    """What a comparison without a significant difference could have found."""
+    if not math.isfinite(c.get("mdd", math.nan)):
+        return ""
+    words = (
+        f"; with {c['n']} trials this design detects a difference of "
+        f"{c['mdd']:.3g} {unit} at {100 * POWER:.0f} % power"
+    )
+    if math.isfinite(c.get("mdd_limit", math.nan)):
+        words += (
+            f", and no number of trials below {c['mdd_limit']:.3g} {unit} "
+            "(the training sets' overlap bounds it)"
+        )
+    return words
+
+
+def verdict(comparison, *, target, unit, context, outcome, alpha=ALPHA):
+    """One plain sentence: the verdict, how often each network learned, the
+    difference where both learned, and the mean over every trial.
+
+    ``comparison`` is a :func:`~sklearn_qann.study._comparisons.compare`
+    result of QANN (a) against CANN (b) on an error metric (lower is
+    better); ``outcome`` its verdict in words.
     """
     c = comparison
-    if c["n"] < 2 or not math.isfinite(c["p"]):
-        return f"{context}, {target}: too few usable trials ({c['n']}) to compare."
-    interval = (
-        f"mean paired difference QANN - CANN {c['mean_diff']:+.3g} {unit} "
-        f"({c['pct_diff']:+.1f} %), 95 % CI [{c['ci_low']:.3g}, {c['ci_high']:.3g}], "
-        f"{c['test']} p = {c['p']:.2g}"
-        + (
-            ""
-            if c["p"] == c["wilcoxon_p"]
-            else f" (Wilcoxon p = {c['wilcoxon_p']:.2g})"
+    s, cond = c["success"], c["conditional"]
+    if s["n"] < 2:
+        return f"{context}, {target}: too few usable trials ({s['n']}) to compare."
+    parts = [_success_words(s)]
+    if cond["n"] >= 2:
+        p = cond.get("p_holm", cond["p"])
+        words = _difference_words(
+            cond, unit, f"where both learned ({cond['n']} trials)"
         )
-        + "; "
-        f"QANN lower in {c['wins_a']} of {c['n']} trials"
-    )
-    notes = _learned_nothing(c, floor, unit, collapsed)
-    if c["p"] >= alpha:
-        head = f"no significant difference ({interval})"
-        if math.isfinite(c.get("mdd", math.nan)):
-            share = (
-                f", {100 * c['mdd'] / c['mean_b']:.0f} % of CANN's mean"
-                if c["mean_b"]
-                else ""
-            )
-            notes.insert(
-                0,
-                f"the smallest difference this test detects at "
-                f"{100 * POWER:.0f} % power with {c['n']} trials is {c['mdd']:.3g} {unit}"
-                f"{share}",
-            )
+        if math.isfinite(p) and p >= alpha:
+            words += _power_words(cond, unit)
+        parts.append(words)
     else:
-        better = "QANN" if c["mean_diff"] < 0 else "CANN"
-        head = f"{better} is better ({interval})"
-    return f"{context}, {target}: {head}" + "".join(f"; {n}" for n in notes) + "."
-
-
-def _learned_nothing(c, floor, unit, collapsed):
-    """Clauses for each network at the mean predictor or collapsed."""
-    notes = []
-    for network, mean in (("QANN", c["mean_a"]), ("CANN", c["mean_b"])):
-        k = (collapsed or {}).get(network, 0)
-        at_floor = floor is not None and mean >= floor
-        if k:
-            notes.append(
-                f"{network} collapsed to a constant prediction in {k} of "
-                f"{c['n']} trials"
-                + (
-                    f" and is no better than the mean predictor ({floor:.3g} {unit})"
-                    if at_floor
-                    else f" (mean {mean:.3g} {unit}, mean predictor {floor:.3g} {unit})"
-                    if floor is not None
-                    else ""
-                )
-            )
-        elif at_floor:
-            notes.append(
-                f"{network} is no better than the mean predictor ({floor:.3g} {unit})"
-            )
-    return notes
+        parts.append(f"both learned in {cond['n']} trials, too few to compare errors")
+    parts.append(
+        f"over every trial the mean validation RMSE is {c['mean_a']:.3g} (QANN) "
+        f"against {c['mean_b']:.3g} {unit} (CANN), the mean predictor's "
+        f"{c['floor']:.3g} {unit}"
+    )
+    return f"{context}, {target}: {outcome} (" + "; ".join(parts) + ")."

@@ -18,7 +18,6 @@ from ._render import fmt, pm
 from ._robustness import CONDITIONS
 from ._robustness import SPLIT as ROBUSTNESS
 from ._settings import NETWORKS, TARGETS, UNITS
-from ._tasks import one_split
 from ._trials import LEAST_SQUARES, epoch_checkpoints
 
 #: The paper's published numbers (PAPER_NOTES.md: Table 4 and Section 3.3):
@@ -35,57 +34,99 @@ ARCHITECTURE = {
 }
 
 
-def table3(searches):
-    """Table 3's analogue: each network's architecture and tuned value.
+#: What each protocol's swarm tunes, in words.
+TUNED = {"learning_rate_init": "learning rate", "alpha": "L2 penalty"}
 
-    One row per search at the paper's one-split fitness, with the paper's
-    learning rate (as published) under the paper protocol.
+
+def _main_searches(searches):
+    """The searches on all the tuning robots at the one-split fitness, by
+    protocol and network: ``{(protocol, network): [record per seed]}``."""
+    out = {}
+    for key, s in searches.items():
+        if key.splits == 1 and key.size == 0:
+            out.setdefault((key.protocol, key.network), []).append(s)
+    return out
+
+
+def table3(searches):
+    """Table 3's analogue: each network's tuned value, swarm seed by seed.
+
+    One row per protocol and network, each repeat of its swarm in order,
+    with the paper's learning rate (as published) under the paper protocol.
     """
     rows = []
-    for key, s in one_split(searches).items():
-        paper = (
-            PAPER_LEARNING_RATES[key.network]
-            if s["param"] == "learning_rate_init"
-            else math.nan
-        )
+    for (protocol, network), records in _main_searches(searches).items():
+        param = records[0]["param"]
+        paper = PAPER_LEARNING_RATES[network] if param == "learning_rate_init" else None
         rows.append(
             {
-                "network": key.network,
-                "protocol": key.protocol,
-                "architecture": ARCHITECTURE[key.network],
-                "tuned": s["param"],
-                "value found": s["best_value"],
+                "network": network,
+                "protocol": protocol,
+                "tuned": TUNED.get(param, param),
+                "value per swarm seed": ", ".join(
+                    fmt(r["best_value"]) for r in records
+                ),
                 # As published (repr keeps every digit the paper gives).
-                "paper's value": repr(paper) if key.protocol == "paper" else "-",
-                "best hold-out RMSE": -s["best_score"],
-                "candidates": len(s["scores"]),
-                "diverged / collapsed": f"{s['n_diverged']} / {s['n_collapsed']}",
+                "paper's value": repr(paper) if paper is not None else "-",
+                "best hold-out RMSE per seed": ", ".join(
+                    fmt(-r["best_score"]) for r in records
+                ),
+                "swarm steps per seed": ", ".join(str(r["n_steps"]) for r in records),
+                "candidates diverged / collapsed": ", ".join(
+                    f"{r['n_diverged']} / {r['n_collapsed']} of {len(r['scores'])}"
+                    for r in records
+                ),
             }
         )
     return pd.DataFrame(rows)
 
 
 def table4(trials, protocol, epochs):
-    """Table 4's analogue: training RMSE by epoch, validation RMSE, the paper's."""
+    """Table 4's analogue: training RMSE by epoch, validation RMSE, the paper's.
+
+    Under a network that learned a target in some trials and failed in
+    others, the learned and the failed fits are rows of their own (the mean
+    of a two-way outcome describes neither).
+    """
     rows = trials[(trials.split.str.endswith("random")) & (trials.protocol == protocol)]
     out = []
     for network in NETWORKS:
-        sub = rows[rows.network == network]
         for t in TARGETS:
-            paper = PAPER_TABLE4[(network, t)]
-            row = {"network": network, "target": f"{t} [{UNITS[t]}]"}
-            for e in epoch_checkpoints(epochs):
-                row[f"train, epoch {e}"] = sub[f"train_rmse_{t}_epoch_{e}"].mean()
-            row["validation (mean ± sd)"] = pm(
-                sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
-            )
-            row["paper: train (epoch: RMSE)"] = ", ".join(
-                f"{e}: {v:g}" for e, v in paper["train"].items()
-            )
-            row["paper: validation"] = paper["val"]
-            row["mean predictor (validation)"] = sub[f"mean_val_rmse_{t}"].mean()
-            out.append(row)
+            sub_all = rows[rows.network == network]
+            flags = sub_all[f"learned_{t}"].astype(bool)
+            groups = [("learned", sub_all[flags]), ("failed", sub_all[~flags])]
+            if not flags.all() and flags.any():
+                groups = [g for g in groups if not g[1].empty]
+            else:
+                groups = [("learned" if flags.all() else "failed", sub_all)]
+            for outcome, sub in groups:
+                out.append(_table4_row(network, t, outcome, sub, epochs, protocol))
     return pd.DataFrame(out)
+
+
+def _table4_row(network, t, outcome, sub, epochs, protocol):
+    paper = PAPER_TABLE4[(network, t)]
+    row = {"fits": f"{network}, {t} [{UNITS[t]}]: {outcome} ({len(sub)} fits)"}
+    step = "epoch" if protocol == "paper" else "iteration"
+    for e in epoch_checkpoints(epochs):
+        row[f"train, {step} {e}"] = sub[f"train_rmse_{t}_epoch_{e}"].mean()
+    row["validation (mean ± sd)"] = pm(
+        sub[f"val_rmse_{t}"].mean(), sub[f"val_rmse_{t}"].std()
+    )
+    row["paper: train (epoch: RMSE); validation"] = (
+        ", ".join(f"{e}: {v:g}" for e, v in paper["train"].items())
+        + f"; {paper['val']:g}"
+    )
+    row["mean predictor (validation)"] = sub[f"mean_val_rmse_{t}"].mean()
+    return row
+
+
+def _arm(c):
+    return f"{c['split']}, {c['protocol']}"
+
+
+def _p(part):
+    return f"{part['p']:.2g} ({part.get('p_holm', math.nan):.2g})"
 
 
 def verdict_table(comps):
@@ -93,21 +134,23 @@ def verdict_table(comps):
     rows = []
     for c in comps:
         unit = UNITS[c["target"]]
-        collapsed = c.get("collapsed") or {}
+        s, cond = c["success"], c["conditional"]
         rows.append(
             {
-                "split": c["split"],
-                "protocol": c["protocol"],
+                "trials": _arm(c),
                 "target": c["target"],
-                "verdict": better(c),
-                "QANN - CANN [95 % CI]": (
-                    f"{c['mean_diff']:+.3g} {unit} ({c['pct_diff']:+.0f} %) "
-                    f"[{c['ci_low']:.3g}, {c['ci_high']:.3g}]"
+                "verdict": c.get("outcome") or better(c),
+                "learned QANN / CANN": f"{s['k_a']} / {s['k_b']} of {s['n']}",
+                "McNemar p (Holm)": _p(s),
+                "QANN - CANN where both learned [95 % CI]": (
+                    f"{cond['mean_diff']:+.3g} {unit} ({cond['pct_diff']:+.0f} %) "
+                    f"[{cond['ci_low']:.3g}, {cond['ci_high']:.3g}], {cond['n']} trials"
+                    if cond["n"] >= 2
+                    else f"- ({cond['n']} trials)"
                 ),
-                "p": f"{c['p']:.2g}",
-                "collapsed QANN / CANN": (
-                    f"{collapsed.get('QANN', 0)} / {collapsed.get('CANN', 0)} "
-                    f"of {c['n']}"
+                "p (Holm)": _p(cond) if cond["n"] >= 2 else "-",
+                "mean over every trial, QANN / CANN": (
+                    f"{fmt(c['mean_a'])} / {fmt(c['mean_b'])} {unit}"
                 ),
             }
         )
@@ -115,28 +158,23 @@ def verdict_table(comps):
 
 
 def comparison_table(comps):
-    """Every comparison in full: means, difference, interval, tests, wins."""
-    return pd.DataFrame(
-        [
+    """Where both learned, in full: means, the design's test and its power."""
+    out = []
+    for c in comps:
+        cond = c["conditional"]
+        out.append(
             {
-                "split": c["split"],
-                "protocol": c["protocol"],
+                "trials": _arm(c),
                 "target": c["target"],
-                "QANN": pm(c["mean_a"], c["sd_a"]),
-                "CANN": pm(c["mean_b"], c["sd_b"]),
-                "QANN - CANN": c["mean_diff"],
-                "%": c["pct_diff"],
-                "95 % CI": f"[{fmt(c['ci_low'])}, {fmt(c['ci_high'])}]",
-                "detectable at 80 % power": c["mdd"],
-                "test": c["test"],
-                "p": c["p"],
-                "Wilcoxon p": c["wilcoxon_p"],
-                "QANN wins": f"{c['wins_a']}/{c['n']}",
-                "mean predictor": c["floor"],
+                "both learned": cond["n"],
+                "QANN": pm(cond["mean_a"], cond["sd_a"]),
+                "CANN": pm(cond["mean_b"], cond["sd_b"]),
+                "test (Wilcoxon p)": f"{cond['test']} ({fmt(cond['wilcoxon_p'])})",
+                "detectable at 80 % power": cond["mdd"],
+                "with unlimited trials": cond["mdd_limit"],
             }
-            for c in comps
-        ]
-    )
+        )
+    return pd.DataFrame(out)
 
 
 def _flags(column):
@@ -144,8 +182,13 @@ def _flags(column):
     return int(column.fillna(False).astype(bool).sum())
 
 
-def health_table(trials):
-    """Diverged, collapsed and failed fits per split, protocol, network, noise."""
+def health_table(trials, epochs):
+    """Diverged, short, collapsed and failed fits per split, protocol,
+    network and noise level.
+
+    "ran short": a gradient-descent fit (the paper protocol) that ended
+    before its last epoch without diverging; L-BFGS stops when converged.
+    """
     rows = trials[~trials.network.isin(list(LEAST_SQUARES))]  # nothing fitted
     if "test_robots" in rows:
         # The robustness section tests a nominal-trained network twice: one fit.
@@ -154,16 +197,20 @@ def health_table(trials):
     for (split, protocol, network, noise), sub in rows.groupby(
         ["split", "protocol", "network", "noise_mm"], sort=False
     ):
+        diverged = sub["diverged"].fillna(False).astype(bool)
+        short = (sub["n_iter"] < epochs) & ~diverged
         out.append(
             {
-                "split": split,
-                "protocol": protocol,
+                "trials": f"{split}, {protocol}",
                 "network": network,
                 "noise [mm]": noise,
-                "trials": len(sub),
-                "diverged": _flags(sub["diverged"]),
-                "collapsed mass": _flags(sub["collapsed_mass"]),
-                "collapsed inertia": _flags(sub["collapsed_inertia"]),
+                "fits": len(sub),
+                "diverged": int(diverged.sum()),
+                "ran short": int(short.sum()) if protocol == "paper" else "-",
+                "collapsed mass / inertia": (
+                    f"{_flags(sub['collapsed_mass'])} / "
+                    f"{_flags(sub['collapsed_inertia'])}"
+                ),
                 "failed": int((sub["error"].fillna("") != "").sum()),
             }
         )
@@ -242,6 +289,5 @@ def robustness_table(trials):
                     rmse, bias = sub[f"val_rmse_{t}"], sub[f"val_bias_{t}"]
                     row[f"{t} RMSE [{UNITS[t]}]"] = pm(rmse.mean(), rmse.std())
                     row[f"{t} bias [{UNITS[t]}]"] = bias.mean()
-                row["trials"] = int(sub[f"val_rmse_{TARGETS[0]}"].notna().sum())
                 out.append(row)
     return pd.DataFrame(out)

@@ -72,6 +72,9 @@ class SearchKey:
     seed : int, default=0
         Which repeat of the search (``swarm_seeds``): each has its own
         swarm, hold-out split and network seed.
+    seeds : int, default=1
+        The network seeds the fitness averages over as well (with
+        ``splits`` > 1).
     size : int, default=0
         0: the search tunes on all the tuning robots. n > 0: on the first n
         of them, with the fitness averaged over :data:`SIZE_SPLITS` splits
@@ -84,6 +87,7 @@ class SearchKey:
     splits: int = 1
     seed: int = 0
     size: int = 0
+    seeds: int = 1
 
     @property
     def name(self):
@@ -92,6 +96,8 @@ class SearchKey:
         name = f"{self.protocol}_{self.network}"
         if self.splits > 1:
             name += f"_splits{self.splits}"
+        if self.seeds > 1:
+            name += f"_seeds{self.seeds}"
         if self.seed:
             name += f"_seed{self.seed}"
         if self.size:
@@ -109,6 +115,8 @@ class SearchKey:
         label = f"search {self.protocol} {self.network}"
         if self.splits > 1:
             label += f", {self.splits}-split fitness"
+        if self.seeds > 1:
+            label += f" over {self.seeds} network seeds"
         if self.seed:
             label += f", swarm seed {self.seed}"
         if self.size:
@@ -120,21 +128,26 @@ class SearchKey:
 SIZE_SPLITS = 5
 #: Particles of a search on a few robots: its fits are many and noisy.
 SIZE_PARTICLES = 10
+#: The 50/21 trials' training robots (a 10 x 5 grid).
+GRID_TRAIN = 50
 
 
 def tuned_sizes(settings: StudySettings):
     """The training sizes whose standardised penalty is tuned on its own.
 
     The learning curve's sizes up to a quarter of ``n_train`` and the 50/21
-    split's 50 training robots; larger sets use the penalty tuned on the
-    ``n_train`` tuning robots (their fitness trains on 80 % of them).
+    trials' :data:`GRID_TRAIN` training robots (when there are that many
+    tuning robots); larger sets use the penalty tuned on the ``n_train``
+    tuning robots (their fitness trains on 80 % of them).
     """
     if "standardised" not in settings.protocols:
         return []
-    sizes = {n for n in settings.learning_sizes if n <= settings.n_train // 4}
-    if settings.learning_trials == 0:
-        sizes = set()
-    return sorted(sizes | {min(50, settings.n_train)})
+    sizes = set()
+    if settings.learning_trials:
+        sizes = {n for n in settings.learning_sizes if n <= settings.n_train // 4}
+    if GRID_TRAIN <= settings.n_train:
+        sizes.add(GRID_TRAIN)
+    return sorted(sizes)
 
 
 def search_keys(settings: StudySettings):
@@ -152,7 +165,10 @@ def search_keys(settings: StudySettings):
         for n in NETWORKS
     ]
     if settings.search_splits and "paper" in settings.protocols:
-        keys += [SearchKey("paper", n, settings.search_splits) for n in NETWORKS]
+        keys += [
+            SearchKey("paper", n, settings.search_splits, seeds=settings.search_seeds)
+            for n in NETWORKS
+        ]
     keys += [
         SearchKey("standardised", n, size=size)
         for size in tuned_sizes(settings)

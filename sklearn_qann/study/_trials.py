@@ -20,7 +20,6 @@ from ..robot import (
     draw_robots,
     identify_least_squares,
     simulate,
-    smoothing_window,
 )
 from ._fitting import fit_and_score, rmse
 from ._settings import NETWORKS, ROBOT_RANGES, TARGETS
@@ -262,8 +261,9 @@ def plan_trials(settings, data, tuned):
             trial,
             _pool_data(data, tr, va),
             params=tuned.get(key, {}),
-            split=settings.random_split(key.splits),
-            variant=f"-splits{key.splits}",
+            split=settings.random_split(key.splits, fitness_seeds=key.seeds),
+            variant=f"-splits{key.splits}"
+            + (f"-seeds{key.seeds}" if key.seeds > 1 else ""),
         )
         for key in tuned
         if key.splits > 1
@@ -337,6 +337,8 @@ def _noise_tasks(settings, data, tuned):
             noise_mm=float(noise_mm),
             epochs=settings.epochs,
             params={n: tuned.get(SearchKey(protocol, n), {}) for n in NETWORKS},
+            # Least squares chooses its smoothing from the log ("auto").
+            variant="-auto",
             data={
                 "pool": data.pool,
                 "train_index": data.splits[trial][0],
@@ -455,16 +457,20 @@ def run_noise(task):
 def _least_squares_rows(task, result):
     """One row per least-squares variant, on the validation robots' logs."""
     pool, tr, va = task.data["pool"], task.data["train_index"], task.data["val_index"]
-    window, order = smoothing_window(task.noise_mm, 1 / result.dt)
     floor = rmse(pool[va], pool[tr].mean(0))
     rows = []
     for network, (forces, _) in LEAST_SQUARES.items():
-        est = identify_least_squares(
-            result, window_length=window, polyorder=order, forces=forces
-        )
+        # The smoothing is chosen from the log itself, not the known noise.
+        est = identify_least_squares(result, window_length="auto", forces=forces)
         pred = np.column_stack([est.mass, est.inertia])[va]
         row = task.row(network, "-", 0, len(va))
-        row.update(error="", window_length=window, forces=forces)
+        row.update(
+            error="",
+            window_length=est.smoothing.window_length,
+            heading_window_length=est.smoothing.heading_window_length,
+            noise_estimate_mm=est.smoothing.noise_mm,
+            forces=forces,
+        )
         for t, v, f in zip(TARGETS, rmse(pool[va], pred), floor):
             row[f"val_rmse_{t}"] = float(v)
             row[f"mean_val_rmse_{t}"] = float(f)

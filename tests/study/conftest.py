@@ -1,10 +1,14 @@
 """Small hand-made study results: the rows of trials.csv, searches, records.
 
 Every number is chosen so that a test knows what each table, finding and
-section must say: QANN is better on mass over the randomised splits and
-CANN on inertia; the learning curve crosses on mass only; the mismatch
-ruins the nominal-trained networks and randomised training recovers most
-of it.
+section must say: on the main randomised split every fit learns, QANN is
+better on mass and CANN on inertia; at the second swarm seed the paper
+protocol's QANN learns mass in only two trials of four (a two-way outcome,
+the verdict turns to "no difference"), the standardised protocol's verdicts
+stay; at the paper's Table 3 rates (paper protocol) neither network learns
+inertia and mass shows no difference; the learning curve crosses on mass
+only; the mismatch ruins the nominal-trained networks and randomised
+training recovers most of it.
 """
 
 import math
@@ -13,8 +17,8 @@ import pandas as pd
 import pytest
 
 from sklearn_qann.study._config import make_settings
-from sklearn_qann.study._results import StudyResults
-from sklearn_qann.study._tasks import SearchKey
+from sklearn_qann.study._results import StudyResults, with_learned
+from sklearn_qann.study._tasks import search_keys
 from sklearn_qann.study._trials import epoch_checkpoints
 
 SETTINGS = {
@@ -29,10 +33,21 @@ SETTINGS = {
     "learning_sizes": [10, 20, 40],
     "learning_trials": 3,
 }
+#: The main randomised split's label at SETTINGS.
+MAIN = "40/10 random"
 #: Validation RMSE (mass, inertia) of trial j over the randomised splits.
 RANDOM_VAL = {
-    "QANN": lambda j: (0.1 + 0.01 * j, 0.03 + 0.001 * j * j),
+    "QANN": lambda j: (0.1 + 0.01 * j, 0.02 + 0.0006 * j),
     "CANN": lambda j: (0.5 + 0.02 * j, 0.01 + 0.0005 * j),
+}
+#: The second swarm seed's paper-protocol QANN: it learns mass in trials 0
+#: and 1 only (a fit learned when its RMSE is at most FLOOR / sqrt(2)).
+SEED1_PAPER_QANN_MASS = (0.1, 0.11, 3.5, 3.6)
+#: The paper's Table 3 rates (paper protocol): mass with no mean difference,
+#: inertia learned by neither network.
+TABLE3_VAL = {
+    "QANN": lambda j: (0.3 + 0.01 * j, 0.04 + 0.001 * j),
+    "CANN": lambda j: (0.3 + 0.01 * ((j + 1) % 4), 0.045 + 0.001 * j),
 }
 #: The learning curve below n_train, mean validation RMSE (mass, inertia):
 #: QANN worse on mass at 10 and 20 robots (better at 40), worse on inertia
@@ -56,7 +71,9 @@ ROBUSTNESS_VAL = {
 FLOOR = {"mass": 4.3, "inertia": 0.043}
 
 
-def _fit_row(split, protocol, network, trial, n_train, n_val, mass, inertia):
+def _fit_row(
+    split, protocol, network, trial, n_train, n_val, mass, inertia, swarm_seed=0
+):
     row = {
         "split": split,
         "protocol": protocol,
@@ -64,6 +81,7 @@ def _fit_row(split, protocol, network, trial, n_train, n_val, mass, inertia):
         "trial": trial,
         "seed": 1000 + trial,
         "noise_mm": 0.0,
+        "swarm_seed": swarm_seed,
         "n_train": n_train,
         "n_val": n_val,
         "mean_val_rmse_mass": FLOOR["mass"],
@@ -107,6 +125,7 @@ def _noise_rows():
                         "trial": trial,
                         "seed": 1000 + trial,
                         "noise_mm": noise,
+                        "swarm_seed": 0,
                         "n_train": 0,
                         "n_val": 10,
                         "error": "",
@@ -145,18 +164,52 @@ def _robustness_rows():
     return rows
 
 
+def _random_rows():
+    """The randomised splits: each swarm seed's, then the Table 3 rates'."""
+    rows = []
+    for seed, split in ((0, MAIN), (1, f"{MAIN}, swarm seed 1")):
+        for protocol in ("paper", "standardised"):
+            for trial in range(SETTINGS["n_trials"]):
+                for network in ("QANN", "CANN"):
+                    mass, inertia = RANDOM_VAL[network](trial)
+                    if (seed, protocol, network) == (1, "paper", "QANN"):
+                        mass = SEED1_PAPER_QANN_MASS[trial]
+                    rows.append(
+                        _fit_row(
+                            split,
+                            protocol,
+                            network,
+                            trial,
+                            40,
+                            10,
+                            mass,
+                            inertia,
+                            swarm_seed=seed,
+                        )
+                    )
+    for trial in range(SETTINGS["n_trials"]):
+        for network in ("QANN", "CANN"):
+            mass, inertia = TABLE3_VAL[network](trial)
+            row = _fit_row(
+                f"{MAIN}, Table 3 rates",
+                "paper",
+                network,
+                trial,
+                40,
+                10,
+                mass,
+                inertia,
+                swarm_seed=math.nan,
+            )
+            if network == "CANN" and trial == 3:
+                row["n_iter"] = 7  # ran short of its 10 epochs
+            rows.append(row)
+    return rows
+
+
 def make_trials():
     """The rows of a small study's trials.csv, in its order."""
-    rows = []
-    for protocol in ("paper", "standardised"):
-        for trial in range(SETTINGS["n_trials"]):
-            for network in ("QANN", "CANN"):
-                mass, inertia = RANDOM_VAL[network](trial)
-                rows.append(
-                    _fit_row(
-                        "40/10 random", protocol, network, trial, 40, 10, mass, inertia
-                    )
-                )
+    rows = _random_rows()
     for protocol in ("paper", "standardised"):
         for trial in range(SETTINGS["n_trials"]):
             for network in ("QANN", "CANN"):
@@ -184,7 +237,7 @@ def make_trials():
                             inertia * (1 + 0.01 * trial),
                         )
                     )
-    return pd.DataFrame(rows)
+    return with_learned(pd.DataFrame(rows))
 
 
 def search_record(key, best_value, n_collapsed=1):
@@ -195,6 +248,8 @@ def search_record(key, best_value, n_collapsed=1):
         "protocol": key.protocol,
         "network": key.network,
         "splits": key.splits,
+        "swarm_seed": key.seed,
+        "size": key.size,
         "dtype": "float32" if key.protocol == "paper" else "float64",
         "param": param,
         "best_value": best_value,
@@ -211,23 +266,30 @@ def search_record(key, best_value, n_collapsed=1):
     }
 
 
+#: The first swarm seed's values: learning rates, then the L2 penalties
+#: (1e-3 of them); the second seed's are twice these.
+SEARCH_VALUES = {"QANN": 0.01, "CANN": 0.005}
+
+
+def search_value(key):
+    """The tuned value of search ``key`` in :func:`make_searches`."""
+    value = SEARCH_VALUES[key.network] * (1 if key.protocol == "paper" else 1e-3)
+    value *= 1 + key.seed
+    if key.size:  # the penalty tuned on the first key.size tuning robots
+        value *= 100 / key.size
+    return value
+
+
 def make_searches():
-    """Every search of the small study (no multi-split fitness)."""
-    values = {"QANN": 0.01, "CANN": 0.005}
-    return {
-        key: search_record(
-            key, values[key.network] * (1 if key.protocol == "paper" else 1e-3)
-        )
-        for key in (
-            SearchKey("paper", "QANN"),
-            SearchKey("paper", "CANN"),
-            SearchKey("standardised", "QANN"),
-            SearchKey("standardised", "CANN"),
-        )
-    }
+    """Every search of the small study, in the order they ran: both swarm
+    seeds, then the standardised penalty at each tuned size (no multi-split
+    fitness)."""
+    keys = search_keys(make_settings("quick", SETTINGS))
+    return {key: search_record(key, search_value(key)) for key in keys}
 
 
 FIGURES = (
+    "qann_outcomes",
     "activations",
     "trajectories",
     "cost_paper",

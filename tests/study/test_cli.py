@@ -21,6 +21,7 @@ from sklearn_qann.study import _cli, main
         (["--n-jobs", "0"], "argument --n-jobs: must not be 0"),
         (["--protocol", "raw"], "argument --protocol: invalid choice: 'raw'"),
         (["--search-splits", "1"], "argument --search-splits: must be >= 2, got 1"),
+        (["--swarm-seeds", "0"], "argument --swarm-seeds: must be >= 1, got 0"),
         (["--bogus"], "unrecognized arguments: --bogus"),
     ],
 )
@@ -75,6 +76,8 @@ def test_options_map_to_run_study(monkeypatch):
                 "tcp://h:8786",
                 "--search-splits",
                 "3",
+                "--swarm-seeds",
+                "4",
             ]
         )
         == 0
@@ -91,11 +94,14 @@ def test_options_map_to_run_study(monkeypatch):
         scheduler="tcp://h:8786",
         fresh=True,
         search_splits=3,
+        swarm_seeds=4,
+        search_seeds=None,
     )
     calls.clear()
     main([])  # the study is the default command, on the quick preset
     ((args, kwargs),) = calls
     assert args == ("quick",) and kwargs["n_jobs"] == -1 and kwargs["fresh"] is False
+    assert kwargs["swarm_seeds"] is None  # the preset's
 
 
 def test_python_dash_m_has_the_study_command():
@@ -116,13 +122,21 @@ def test_python_dash_m_has_the_study_command():
         "--seed",
         "--scheduler",
         "--fresh",
+        "--search-splits",
+        "--swarm-seeds",
     ):
         assert option in result.stdout
 
 
 @pytest.mark.parametrize(
     ("setting", "flag"),
-    [("n_trials", "--trials"), ("noise_mm", "--noise"), ("scheduler", "--scheduler")],
+    [
+        ("n_trials", "--trials"),
+        ("noise_mm", "--noise"),
+        ("scheduler", "--scheduler"),
+        ("search_splits", "--search-splits"),
+        ("swarm_seeds", "--swarm-seeds"),
+    ],
 )
 def test_a_study_error_names_the_option_of_its_setting(
     setting, flag, monkeypatch, capsys

@@ -72,10 +72,12 @@ def test_the_learning_curve_and_the_swarms_stopping_rule():
     paper = make_settings("paper")
     assert paper.learning_sizes == (25, 50, 100, 200, 500, 1000)
     assert paper.learning_trials >= 20
-    # Ours stops; the paper protocol's swarm keeps its 100 steps (the run).
+    # Every swarm stops on patience; each is repeated with its own seeds.
     assert paper.swarm_patience == 5 and paper.swarm_tol == 1e-4
     assert paper.search_splits == 0
     assert paper.search_dtype == "float32"
+    assert paper.swarm_seeds == 3 and make_settings().swarm_seeds == 2
+    assert make_settings("quick", {"swarm_seeds": 1}).swarm_seeds == 1
     s = make_settings(
         "quick", {"n_trials": 2, "learning_sizes": [50, 25, 50], "learning_trials": 9}
     )
@@ -109,10 +111,11 @@ def test_the_learning_curve_and_the_swarms_stopping_rule():
         ),
         ({"learning_sizes": [1]}, r"learning_sizes must be integers >= 2, got 1"),
         ({"learning_sizes": "25"}, r"learning_sizes must be a list of integers"),
-        ({"swarm_patience": 0}, r"swarm_patience must be >= 1, got 0"),
+        ({"swarm_patience": -1}, r"swarm_patience must be >= 0, got -1"),
         ({"swarm_tol": -1.0}, r"swarm_tol must be a finite number >= 0, got -1.0"),
         ({"search_splits": 1}, r"search_splits must be 0 \(left out\) or >= 2"),
         ({"search_splits": -2}, r"search_splits must be >= 0, got -2"),
+        ({"swarm_seeds": 0}, r"swarm_seeds must be >= 1, got 0"),
         (
             {"search_dtype": "float16"},
             r"search_dtype must be 'float32' or 'float64', got 'float16'",

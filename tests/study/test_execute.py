@@ -37,7 +37,7 @@ def test_every_planned_kind_has_its_runner():
         pool=np.ones((6, 2)),
         F_pool=np.ones((6, 20)),
         splits=[(np.arange(4), np.arange(4, 6))],
-        grid=(np.ones((2, 2)), np.ones((2, 20)), np.ones((1, 2)), np.ones((1, 20))),
+        grids=[(np.ones((2, 2)), np.ones((1, 2)))],
     )
     tasks = plan_trials(s, data, {}) + plan_robustness(s, {})
     assert {t.kind for t in tasks} == set(RUNNERS)

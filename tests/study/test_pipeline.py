@@ -63,6 +63,8 @@ def test_defaults_follow_the_protocol():
         5000,
         0.0,
     )
+    # No stopping rule: the paper protocol's fits run every epoch.
+    assert net.n_iter_no_change == np.inf
     assert make_identification_pipeline(alpha=1e-3).regressor[-1].alpha == 1e-3
 
 

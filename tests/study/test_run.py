@@ -46,6 +46,8 @@ FIGURES = {
     "residuals_paper.png",
     "residuals_standardised.png",
     "learning_curve.png",
+    "qann_outcomes.png",
+    "cusp.png",
 }
 
 
@@ -69,28 +71,50 @@ def _files(folder):
 def test_tiny_study_writes_every_file_table_and_figure(tiny):
     out, result = tiny
     assert set(os.listdir(out / "figures")) == FIGURES
+    # Two swarm seeds (the quick preset's); 30 tuning robots are too few
+    # for a search at the 50/21 trials' 50.
     assert sorted(os.listdir(out / "cv_results")) == [
         "paper_CANN.csv",
+        "paper_CANN_seed1.csv",
         "paper_QANN.csv",
+        "paper_QANN_seed1.csv",
         "standardised_CANN.csv",
+        "standardised_CANN_seed1.csv",
         "standardised_QANN.csv",
+        "standardised_QANN_seed1.csv",
     ]
     cv = pd.read_csv(out / "cv_results" / "paper_QANN.csv")
     assert len(cv) == 4 and {"iteration", "particle", "diverged"} <= set(cv.columns)
 
     trials = pd.read_csv(out / "trials.csv", keep_default_na=False, na_values=[""])
-    # 2 protocols x 3 trials x 2 networks, twice (random and 50/21 splits),
-    # then 2 noise levels x 1 trial x (QANN, CANN, 2 least squares), then
-    # 1 robustness trial x 2 feature sets x 2 networks x 3 conditions, then
-    # the learning curve: 2 protocols x 1 size below n_train x 3 trials x 2.
-    assert len(trials) == 12 + 12 + 8 + 12 + 12
+    # 2 protocols x 3 trials x 2 networks per swarm seed (2) on the random
+    # splits, the paper protocol's 3 x 2 at the Table 3 rates, the 50/21
+    # trials (12), then 2 noise levels x 1 trial x (QANN, CANN, 2 least
+    # squares), then 1 robustness trial x 2 feature sets x 2 networks x 3
+    # conditions, then the learning curve: 2 protocols x 1 size below
+    # n_train x 3 trials x 2.
+    assert len(trials) == 24 + 6 + 12 + 8 + 12 + 12
     assert set(trials.split) == {
         "30/10 random",
+        "30/10 random, swarm seed 1",
+        "30/10 random, Table 3 rates",
         "50/21",
         "noise",
         "robustness",
         "learning",
     }
+    paper = trials[trials.protocol == "paper"]
+    # Every gradient-descent fit runs its epochs unless it diverges.
+    assert ((paper.n_iter == 40) | paper.diverged.astype(bool)).all()
+    learned = trials.dropna(subset=["val_rmse_mass"])
+    r2 = 1 - (learned.val_rmse_mass / learned.mean_val_rmse_mass) ** 2
+    assert (learned.learned_mass.astype(bool) == (r2 >= 0.5)).all()
+    assert set(trials[trials.split == "30/10 random, swarm seed 1"].swarm_seed) == {1}
+    assert trials[trials.split.str.endswith("Table 3 rates")].swarm_seed.isna().all()
+    # The 50/21 trials each draw robots of their own.
+    grid = trials[trials.split == "50/21"]
+    assert (grid.n_train == 50).all() and (grid.n_val == 21).all()
+    assert grid.groupby("trial").mean_val_rmse_mass.first().nunique() == 3
     random = trials[trials.split == "30/10 random"]
     pairs = random.groupby(["protocol", "trial"]).seed.nunique()
     assert (pairs == 1).all()  # QANN and CANN of a trial share the seed
@@ -129,7 +153,9 @@ def test_tiny_study_writes_every_file_table_and_figure(tiny):
         "Table 4 analogue: standardised protocol",
         "Sensor noise",
         "Robustness: constants the identifier does not know",
-        "QANN against CANN over the trials",
+        "QANN against CANN where both learned",
+        "## Summary",
+        "Holm",
         "Fit health",
     ):
         assert heading in md
@@ -156,44 +182,42 @@ def test_tiny_study_writes_every_file_table_and_figure(tiny):
     assert html.count("data:image/png;base64,") == len(FIGURES)
     assert 'src="figures/' not in html  # self-contained
 
-    assert len(result.verdicts) == 8  # 2 splits x 2 protocols x 2 targets
-    assert all(
-        ("is better" in v) or ("no significant difference" in v)
-        for v in result.verdicts
-    )
+    # (2 swarm seeds + 50/21) x 2 protocols x 2 targets, and the Table 3
+    # rates' 2 targets.
+    assert len(result.verdicts) == 14
+    kinds = ("better", "learns more often", "neither learned", "no difference")
+    assert all(any(k in v for k in kinds) for v in result.verdicts)
 
 
 def test_the_report_opens_with_one_compact_verdict_table(tiny):
     out, result = tiny
     md = (out / "report.md").read_text()
     verdict = md.split("## Verdict\n\n", 1)[1]
-    lines = verdict.splitlines()
+    lines = [line for line in verdict.splitlines() if line.startswith("| ")]
     assert lines[0] == (
-        "| split | protocol | target | verdict | QANN - CANN [95 % CI] | p "
-        "| collapsed QANN / CANN |"
+        "| trials | target | verdict | learned QANN / CANN | McNemar p (Holm) "
+        "| QANN - CANN where both learned [95 % CI] | p (Holm) "
+        "| mean over every trial, QANN / CANN |"
     )
-    rows = [line for line in lines[2:] if line.startswith("| ")][:8]
-    assert len(rows) == 8 == len(result.comparisons)
+    rows = lines[2:][: len(result.comparisons)]
+    assert len(rows) == len(result.comparisons) == 14
     for row, c in zip(rows, result.comparisons):
         cells = row.strip("| ").split(" | ")
-        assert cells[:3] == [c["split"], c["protocol"], c["target"]]
-        expected = "no difference" if c["p"] >= 0.05 else None
-        assert cells[3] in ("QANN better", "CANN better", "no difference")
-        assert expected is None or cells[3] == expected
-        assert cells[5] == f"{c['p']:.2g}"
-        n_q, n_c = c["collapsed"]["QANN"], c["collapsed"]["CANN"]
-        assert cells[6] == f"{n_q} / {n_c} of {c['n']}"
-        # A collapsed network is named in the verdict's own sentence.
-        for network, k in c["collapsed"].items():
-            if k:
-                assert (
-                    f"{network} collapsed to a constant prediction in {k}"
-                    in (c["verdict"])
-                )
+        assert cells[:3] == [
+            f"{c['split']}, {c['protocol']}",
+            c["target"],
+            c["outcome"],
+        ]
+        s = c["success"]
+        assert cells[3] == f"{s['k_a']} / {s['k_b']} of {s['n']}"
+        assert cells[4] == f"{s['p']:.2g} ({s['p_holm']:.2g})"
+        assert s["p_holm"] >= s["p"]
+        # Neither learned: both networks learned in fewer than half the trials.
+        neither = s["rate_a"] < 0.5 and s["rate_b"] < 0.5
+        assert (c["outcome"] == "neither learned") == neither
+        assert c["verdict"] in result.verdicts
     # The sentences follow the table, one per row.
-    assert md.index("| split | protocol | target | verdict") < md.index(
-        result.verdicts[0]
-    )
+    assert md.index(lines[0]) < md.index(result.verdicts[0])
 
 
 def test_the_report_tests_the_papers_claims(tiny):
@@ -203,7 +227,15 @@ def test_the_report_tests_the_papers_claims(tiny):
     section = section.split("\n## ", 1)[0]
     assert "| protocol | claim | paper | this study | status | test |" in section
     rows = [line for line in section.splitlines() if line.startswith("| paper |")]
-    assert len(rows) == 5  # five claims under the paper protocol
+    # Five claims of the conclusion, overfitting and the 50/21 configuration.
+    assert len(rows) == 7
+    assert any("CANN overfits" in row for row in rows)
+    assert any("50/21" in row for row in rows)
+    # The paper's own CANN inertia error against predicting the mean.
+    assert (
+        "| validation: 0.125 | 0.0433 | 2.887 | worse than predicting the mean |"
+        in (section)
+    )
     statuses = {row.split(" | ")[4] for row in rows}
     assert statuses <= {"reproduced", "not reproduced", "not testable here"}
     assert "0.0195 against 0.125 kg m^2 (-84.4 %)" in section
@@ -211,7 +243,7 @@ def test_the_report_tests_the_papers_claims(tiny):
 
 def test_the_learning_curve_reuses_the_randomised_trials_at_full_size(tiny):
     out, result = tiny
-    from sklearn_qann.study._findings import learning_rows, learning_table
+    from sklearn_qann.study._findings import learning_rows
 
     trials = result.trials
     rows = learning_rows(trials, result.settings)
@@ -221,8 +253,12 @@ def test_the_learning_curve_reuses_the_randomised_trials_at_full_size(tiny):
     # Size 25: the first 25 of trial j's training robots, its validation set.
     part = rows[rows.n_train == 25]
     assert part.groupby(["protocol", "network"]).trial.nunique().eq(3).all()
-    table = learning_table(trials, result.settings)
-    assert len(table) == 2 * 2 * 2  # protocols x sizes x targets
+    assert len(result.learning_comparisons) == 2 * 2 * 2  # protocols x sizes x targets
+    # 25 of a 40-robot pool overlap: the corrected test; the figure's
+    # intervals are the table's.
+    assert {c["conditional"]["design"] for c in result.learning_comparisons} == {
+        "overlapping"
+    }
     assert len(result.learning) == 4  # protocols x targets
     md = (out / "report.md").read_text()
     assert "## Where the two networks cross: the learning curve" in md
@@ -234,7 +270,7 @@ def test_the_first_trials_do_not_depend_on_the_number_of_trials(tiny, tmp_path):
     out, result = tiny
     fewer = run_study(out=tmp_path / "two", **{**TINY, "n_trials": 2})
     keys = ["split", "protocol", "network", "trial", "noise_mm"]
-    for split in ("30/10 random", "50/21"):
+    for split in ("30/10 random", "30/10 random, Table 3 rates", "50/21"):
         a = result.trials[(result.trials.split == split) & (result.trials.trial < 2)]
         b = fewer.trials[fewer.trials.split == split]
         a, b = (x.sort_values(keys).reset_index(drop=True) for x in (a, b))
@@ -281,34 +317,42 @@ def test_a_multi_split_fitness_adds_its_section_to_a_finished_folder(tiny, tmp_p
     cv = pd.read_csv(copy / "cv_results" / "paper_QANN_splits2.csv")
     assert {"split0_test_score", "split1_test_score"} <= set(cv.columns)
     md = (copy / "report.md").read_text()
-    section = md.split("## How fragile the tuned learning rate is", 1)[1]
-    assert section.count("| mean over 2 splits |") == 2
-    assert section.count("| one split (the paper's) |") == 2
+    section = md.split("## What the verdict depends on", 1)[1].split("\n## ")[0]
+    assert section.count("| swarm over 2 splits |") == 2
+    assert section.count("| swarm seed 0 |") == 4  # 2 protocols x 2 networks
+    assert section.count("| the paper's Table 3 |") == 2
     log = json.loads((copy / "compute.json").read_text())
     assert [i["search_splits"] for i in log["invocations"]] == [0, 2]
-    assert "(--search-splits 2)" in md
+    assert "(with the 2-split fitness)" in md
 
 
-def test_our_swarm_stops_when_converged_and_the_papers_runs_all_steps(tmp_path):
-    result = run_study(
+def test_every_swarm_stops_when_converged_or_runs_all_steps(tmp_path):
+    common = {
+        **TINY,
+        "n_trials": 1,
+        "n_iterations": 6,
+        "swarm_seeds": 1,
+        "robustness_trials": 0,
+        "learning_trials": 0,
+    }
+    stopped = run_study(
         out=tmp_path / "stop",
-        **{
-            **TINY,
-            "n_trials": 1,
-            "n_iterations": 6,
-            "swarm_patience": 2,
-            "swarm_tol": 10.0,  # no step improves that much: stop at once
-            "robustness_trials": 0,
-            "learning_trials": 0,
-        },
+        # No step improves that much: every swarm stops at once.
+        **{**common, "swarm_patience": 2, "swarm_tol": 10.0},
     )
+    for key, record in stopped.searches.items():
+        assert record["n_steps"] == 3 and record["stopped_early"], key
     for network in ("QANN", "CANN"):
-        paper = result.searches[SearchKey("paper", network)]
-        ours = result.searches[SearchKey("standardised", network)]
-        assert paper["n_steps"] == 6 and not paper["stopped_early"]
-        assert ours["n_steps"] == 3 and ours["stopped_early"]
+        paper = stopped.searches[SearchKey("paper", network)]
+        ours = stopped.searches[SearchKey("standardised", network)]
         # The paper's gd swarm trains in float32; L-BFGS keeps float64.
         assert paper["dtype"] == "float32" and ours["dtype"] == "float64"
+    every = run_study(
+        out=tmp_path / "every",
+        **{**common, "swarm_patience": 0, "protocols": "paper"},
+    )
+    for key, record in every.searches.items():
+        assert record["n_steps"] == 6 and not record["stopped_early"], key
 
 
 def test_tiny_study_has_the_robustness_section(tiny):
@@ -348,7 +392,7 @@ def test_tiny_study_has_the_robustness_section(tiny):
     assert "](figures/robustness.png)" in section
     assert "of which the robustness section's 2 tasks" in md
     health = md[md.index("## Fit health") :]
-    assert "| robustness | standardised | CANN | 0 | 4 |" in health  # 4 fits
+    assert "| robustness, standardised | CANN | 0 | 4 | 0 | - |" in health  # 4 fits
 
 
 def test_a_folder_from_before_the_robustness_section_resumes(tiny, tmp_path):

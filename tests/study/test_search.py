@@ -1,5 +1,7 @@
 """The searches' settings, tuned values and resumed records."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -8,7 +10,14 @@ from sklearn_qann.study._config import make_settings
 from sklearn_qann.study._execute import Workspace
 from sklearn_qann.study._search import _search_params, run_searches, tuned_params
 from sklearn_qann.study._store import RecordStore
-from sklearn_qann.study._tasks import SearchKey
+from sklearn_qann.study._tasks import (
+    SIZE_PARTICLES,
+    SIZE_SPLITS,
+    SearchKey,
+    derived_seeds,
+    search_keys,
+    seed_of,
+)
 
 
 class _Log:
@@ -26,24 +35,69 @@ def _workspace(tmp_path, progress=False, echo=print):
     )
 
 
+P = np.array([[1.0, 0.0], [3.0, 4.0]])  # sds 1 and 2
+
+
 @pytest.mark.parametrize(
-    "key, stops",
+    "key, n_splits, n_particles, tol",
     [
-        (SearchKey("paper", "QANN"), False),  # the paper's swarm runs every step
-        (SearchKey("standardised", "QANN"), True),
-        (SearchKey("paper", "QANN", 3), True),
+        # The paper protocol's scores are in the targets' units: the
+        # tolerance in sds times their mean sd (1.5).
+        (SearchKey("paper", "QANN"), 1, 20, 0.75),
+        (SearchKey("paper", "QANN", seed=1), 1, 20, 0.75),
+        (SearchKey("paper", "QANN", 3), 3, 20, 0.75),
+        (SearchKey("standardised", "QANN"), 1, 20, 0.5),
+        # A search on a few robots: its fitness over 5 splits, 10 particles.
+        (SearchKey("standardised", "CANN", size=25), SIZE_SPLITS, SIZE_PARTICLES, 0.5),
     ],
 )
-def test_which_swarms_stop_early(key, stops, tmp_path):
-    s = make_settings("quick", {"swarm_tol": 0.5, "swarm_patience": 3})
-    P = np.array([[1.0, 0.0], [3.0, 2.0]])  # sds 1 and 1
+def test_every_swarm_stops_on_patience(key, n_splits, n_particles, tol, tmp_path):
+    s = make_settings(
+        "quick", {"swarm_tol": 0.5, "swarm_patience": 3, "n_particles": 20}
+    )
     params = _search_params(s, key, P, "ckpt", _workspace(tmp_path))
-    assert params["cv"].get_n_splits() == key.splits
-    assert params["n_particles"] == 6 and params["checkpoint_path"] == "ckpt"
-    assert ("patience" in params) is stops
-    if stops:
-        # The paper protocol's scores are in the targets' units, not sds.
-        assert params["patience"] == 3 and params["tol"] == pytest.approx(0.5)
+    assert params["cv"].get_n_splits() == n_splits
+    assert params["n_particles"] == n_particles and params["checkpoint_path"] == "ckpt"
+    assert params["patience"] == 3 and params["tol"] == pytest.approx(tol)
+    # No patience: every swarm runs all its steps (make_settings reads None
+    # as the preset's value, so the settings are changed by hand).
+    s = dataclasses.replace(s, swarm_patience=None)
+    params = _search_params(s, key, P, "ckpt", _workspace(tmp_path))
+    assert "patience" not in params and "tol" not in params
+    assert SIZE_SPLITS == 5 and SIZE_PARTICLES == 10
+
+
+def test_a_repeat_of_a_search_has_seeds_of_its_own(tmp_path):
+    s = make_settings("quick", {"seed": 3})
+    workspace = _workspace(tmp_path)
+
+    def seeds(key):
+        params = _search_params(s, key, P, "ckpt", workspace)
+        return params["random_state"], params["cv"].random_state
+
+    # The first repeat keeps the study's seeds; repeat k adds k to each use.
+    assert seeds(SearchKey("paper", "QANN")) == (
+        seed_of(3, "swarm", "paper"),
+        seed_of(3, "search-cv"),
+    )
+    assert seeds(SearchKey("paper", "CANN", seed=2)) == (
+        seed_of(3, "swarm", "paper", 2),
+        seed_of(3, "search-cv", 2),
+    )
+    # Both networks share a repeat's swarm and split: paired.
+    assert seeds(SearchKey("paper", "QANN", seed=2)) == seeds(
+        SearchKey("paper", "CANN", seed=2)
+    )
+    assert seeds(SearchKey("standardised", "QANN", size=25)) == (
+        seed_of(3, "swarm", "standardised"),
+        seed_of(3, "search-cv", "size", 25),
+    )
+    # The same seeds as config.json records.
+    repeat = derived_seeds(s)["swarm_repeats"][0]
+    assert seeds(SearchKey("standardised", "QANN", seed=1)) == (
+        repeat["swarm"]["standardised"],
+        repeat["search_cv"],
+    )
 
 
 def test_tuned_params_are_the_networks_keywords():
@@ -70,26 +124,18 @@ def test_run_searches_resumes_and_times_only_new_work(tmp_path, monkeypatch):
     workspace.store.save("search_paper_QANN", {"param": "x", "best_value": 2.0})
     s = make_settings("quick", {"search_splits": 2})
     searches = run_searches(s, None, workspace)
-    assert list(searches) == [
-        SearchKey("paper", "QANN"),
-        SearchKey("paper", "CANN"),
-        SearchKey("standardised", "QANN"),
-        SearchKey("standardised", "CANN"),
+    assert list(searches) == search_keys(s)
+    assert list(searches)[8:10] == [
         SearchKey("paper", "QANN", 2),
         SearchKey("paper", "CANN", 2),
     ]
-    assert workspace.log.phases == [
-        "search paper CANN",
-        "search standardised QANN",
-        "search standardised CANN",
-        "search paper QANN, 2-split fitness",
-        "search paper CANN, 2-split fitness",
-    ]
-    assert lines[0] == (
-        "Tuning learning_rate_init of CANN, paper protocol, by PSO "
-        "(6 particles x 4 steps)"
-    )
-    assert lines[-1].startswith(
-        "Tuning learning_rate_init of CANN, paper protocol, fitness over 2 splits"
-    )
-    assert len(ran) == 6  # the fake resumes nothing itself
+    assert len(searches) == 4 * 2 + 2 + 2 * 2  # seeds, splits, sizes 25 and 50
+    # The finished search is resumed: not timed, not announced.
+    assert workspace.log.phases == [key.label for key in search_keys(s)[1:]]
+    assert workspace.log.phases[:2] == ["search paper CANN", "search standardised QANN"]
+    assert "search paper QANN, swarm seed 1" in workspace.log.phases
+    assert workspace.log.phases[-1] == "search standardised CANN, 50 robots"
+    assert lines[0] == "Tuning learning_rate_init by PSO: paper CANN"
+    assert lines[-1] == "Tuning alpha by PSO: standardised CANN, 50 robots"
+    assert len(lines) == len(searches) - 1
+    assert len(ran) == len(searches)  # the fake resumes nothing itself

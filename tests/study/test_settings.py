@@ -8,6 +8,7 @@ from sklearn_qann.robot import param_units
 from sklearn_qann.study._config import make_settings
 from sklearn_qann.study._settings import (
     ROBOT_RANGES,
+    TABLE3,
     TARGETS,
     UNITS,
     is_main_random,
@@ -31,6 +32,19 @@ def test_the_targets_units_are_the_robots():
 )
 def test_random_split_labels(fitness_splits, label):
     assert make_settings().random_split(fitness_splits) == label
+
+
+def test_random_split_labels_of_each_swarm_seed_and_of_the_table3_rates():
+    s = make_settings()
+    assert s.random_split(swarm_seed=0) == "200/100 random"
+    assert s.random_split(swarm_seed=1) == "200/100 random, swarm seed 1"
+    assert s.random_split(3, swarm_seed=2) == (
+        "200/100 random, 3-split fitness, swarm seed 2"
+    )
+    assert s.random_split(table3=True) == f"200/100 random, {TABLE3}"
+    assert TABLE3 == "Table 3 rates"
+    for split in (s.random_split(swarm_seed=1), s.random_split(table3=True)):
+        assert is_randomised(split) and not is_main_random(split)
 
 
 def test_split_labels_say_what_they_are():

@@ -5,9 +5,11 @@ import math
 import pandas as pd
 import pytest
 
-from sklearn_qann.study._comparisons import comparisons
+from sklearn_qann.study._comparisons import adjust, comparisons, with_verdicts
+from sklearn_qann.study._results import with_learned
 from sklearn_qann.study._tables import (
     PAPER_TABLE4,
+    TUNED,
     comparison_table,
     convergence_table,
     health_table,
@@ -22,81 +24,161 @@ from sklearn_qann.study._tables import (
 from sklearn_qann.study._tasks import SearchKey
 
 
-def test_table3_has_one_row_per_one_split_search(study_searches):
+def test_table3_has_one_row_per_protocol_and_network_with_each_seed(study_searches):
     paper = study_searches[SearchKey("paper", "QANN")]
     more = {**study_searches, SearchKey("paper", "QANN", 3): {**paper, "splits": 3}}
     t = table3(more)
+    assert len(t.columns) == 8
+    # The multi-split and the small-size searches are not Table 3's.
     assert list(zip(t.network, t.protocol)) == [
         ("QANN", "paper"),
         ("CANN", "paper"),
         ("QANN", "standardised"),
         ("CANN", "standardised"),
     ]
+    # Each swarm seed's value in order: conftest's second seed doubles it.
+    assert t["value per swarm seed"].tolist() == [
+        "0.01, 0.02",
+        "0.005, 0.01",
+        "1e-05, 2e-05",
+        "5e-06, 1e-05",
+    ]
     # The paper's value as published, only under the paper protocol.
     assert t["paper's value"].tolist() == ["0.0091494", "0.0050233", "-", "-"]
-    assert t.tuned.tolist() == ["learning_rate_init"] * 2 + ["alpha"] * 2
-    assert t["best hold-out RMSE"].tolist() == [0.25] * 4
-    assert t.candidates.tolist() == [4] * 4
-    assert t["diverged / collapsed"].tolist() == ["0 / 1"] * 4
+    assert t.tuned.tolist() == ["learning rate"] * 2 + ["L2 penalty"] * 2
+    assert t["best hold-out RMSE per seed"].tolist() == ["0.25, 0.25"] * 4
+    assert t["swarm steps per seed"].tolist() == ["3, 3"] * 4
+    assert (
+        t["candidates diverged / collapsed"].tolist() == ["0 / 1 of 4, 0 / 1 of 4"] * 4
+    )
+    assert TUNED == {"learning_rate_init": "learning rate", "alpha": "L2 penalty"}
 
 
-def test_table4_reads_the_epochs_of_the_randomised_splits(study_trials):
+def test_table4_reads_the_epochs_of_the_main_randomised_split(study_trials):
     t = table4(study_trials, "paper", 10)
-    assert list(t.columns[2:6]) == [f"train, epoch {e}" for e in (1, 2, 4, 10)]
-    assert list(zip(t.network, t.target)) == [
-        ("QANN", "mass [kg]"),
-        ("QANN", "inertia [kg m^2]"),
-        ("CANN", "mass [kg]"),
-        ("CANN", "inertia [kg m^2]"),
+    assert len(t.columns) == 8
+    assert list(t.columns[1:5]) == [f"train, epoch {e}" for e in (1, 2, 4, 10)]
+    # Every fit of the main split learned: one row per network and target.
+    assert t.fits.tolist() == [
+        "QANN, mass [kg]: learned (4 fits)",
+        "QANN, inertia [kg m^2]: learned (4 fits)",
+        "CANN, mass [kg]: learned (4 fits)",
+        "CANN, inertia [kg m^2]: learned (4 fits)",
     ]
     assert t["train, epoch 1"].tolist() == pytest.approx([0.5, 0.5, 0.8, 0.8])
     assert t["validation (mean ± sd)"][0] == "0.115 ± 0.01291"
-    assert t["paper: validation"].tolist() == [
-        PAPER_TABLE4[(n, x)]["val"]
+    assert t["paper: train (epoch: RMSE); validation"].tolist() == [
+        ", ".join(f"{e}: {v:g}" for e, v in PAPER_TABLE4[(n, x)]["train"].items())
+        + f"; {PAPER_TABLE4[(n, x)]['val']:g}"
         for n in ("QANN", "CANN")
         for x in ("mass", "inertia")
     ]
-    assert t["paper: train (epoch: RMSE)"][0] == "1: 4.3, 2000: 0.031, 5000: 0.0028"
+    assert t["paper: train (epoch: RMSE); validation"][0] == (
+        "1: 4.3, 2000: 0.031, 5000: 0.0028; 0.003"
+    )
     assert t["mean predictor (validation)"].tolist() == pytest.approx(
         [4.3, 0.043, 4.3, 0.043]
     )
+    standardised = table4(study_trials, "standardised", 10)
+    assert "train, iteration 10" in standardised.columns
+
+
+def test_table4_splits_a_two_way_outcome_into_learned_and_failed_fits(study_trials):
+    trials = study_trials.copy()
+    qann = (
+        (trials.split == "40/10 random")
+        & (trials.protocol == "paper")
+        & (trials.network == "QANN")
+    )
+    trials.loc[qann & (trials.trial >= 2), "val_rmse_mass"] = [3.5, 3.7]
+    trials.loc[qann, "val_rmse_inertia"] = 0.04  # learned in no trial
+    t = table4(with_learned(trials), "paper", 10)
+    assert t.fits.tolist() == [
+        "QANN, mass [kg]: learned (2 fits)",
+        "QANN, mass [kg]: failed (2 fits)",
+        "QANN, inertia [kg m^2]: failed (4 fits)",
+        "CANN, mass [kg]: learned (4 fits)",
+        "CANN, inertia [kg m^2]: learned (4 fits)",
+    ]
+    assert t["validation (mean ± sd)"].tolist()[:2] == [
+        "0.105 ± 0.007071",
+        "3.6 ± 0.1414",
+    ]
 
 
 def test_verdict_and_comparison_tables_have_a_row_per_comparison(
     study_trials, study_settings
 ):
     comps = comparisons(study_trials, study_settings)
+    adjust(comps)
+    with_verdicts(comps)
     v = verdict_table(comps)
-    assert len(v) == len(comps) == 8
+    assert len(v) == len(comps) == 14 and len(v.columns) == 8
+    assert v.trials.tolist()[:2] == ["40/10 random, paper"] * 2
+    assert v.trials.tolist()[4] == "40/10 random, swarm seed 1, paper"
     assert v.verdict.tolist()[:2] == ["QANN better", "CANN better"]
-    assert v["QANN - CANN [95 % CI]"][0].startswith("-0.415 kg (-78 %) [")
-    assert v["collapsed QANN / CANN"][1] == "0 / 1 of 4"
-    assert v.p[0] == f"{comps[0]['p']:.2g}"
+    assert v["learned QANN / CANN"][4] == "2 / 4 of 4"
+    assert v["QANN - CANN where both learned [95 % CI]"][0].startswith(
+        "-0.415 kg (-78 %) ["
+    )
+    assert v["QANN - CANN where both learned [95 % CI]"][0].endswith("], 4 trials")
+    cond = comps[0]["conditional"]
+    assert v["p (Holm)"][0] == f"{cond['p']:.2g} ({cond['p_holm']:.2g})"
+    s = comps[4]["success"]
+    assert v["McNemar p (Holm)"][4] == f"{s['p']:.2g} ({s['p_holm']:.2g})"
+    assert v["mean over every trial, QANN / CANN"][0] == "0.115 / 0.53 kg"
+    # Neither learned at the Table 3 rates: no difference to give.
+    neither = v[v.verdict == "neither learned"].iloc[0]
+    assert neither["QANN - CANN where both learned [95 % CI]"] == "- (0 trials)"
+    assert neither["p (Holm)"] == "-"
     c = comparison_table(comps)
+    assert len(c) == 14 and len(c.columns) == 8
     assert c.QANN[0] == "0.115 ± 0.01291" and c.CANN[0] == "0.53 ± 0.02582"
-    assert c["QANN wins"].tolist()[:2] == ["4/4", "0/4"]
-    assert c.test.tolist()[3:5] == [
-        "corrected resampled t-test",
-        "Wilcoxon signed-rank",
-    ]
+    assert c["both learned"].tolist()[4] == 2
+    assert c["test (Wilcoxon p)"].tolist()[0].startswith("corrected resampled t-test (")
+    assert c["test (Wilcoxon p)"].tolist()[-1].startswith("paired t-test (")
+    assert c["detectable at 80 % power"][0] == cond["mdd"]
+    assert c["with unlimited trials"][0] == cond["mdd_limit"] < cond["mdd"]
+    assert math.isnan(c["with unlimited trials"].tolist()[-1])  # 50/21: no bound
+
+
+def test_the_verdict_table_without_verdicts_words_its_own(study_trials, study_settings):
+    comps = comparisons(study_trials, study_settings)
+    v = verdict_table(comps)
+    assert v.verdict.tolist()[:2] == ["QANN better", "CANN better"]
 
 
 def test_health_counts_each_fit_once(study_trials):
-    t = health_table(study_trials)
+    t = health_table(study_trials, 10)
+    assert len(t.columns) == 8
     assert "LS" not in set(t.network) and "LS-cmd" not in set(t.network)
-    rob = t[t.split == "robustness"]
+    rob = t[t.trials == "robustness, standardised"]
     # 2 trials x 2 feature sets x 2 fits (the nominal-trained tested twice).
-    assert rob.trials.tolist() == [8, 8]
-    random = t[(t.split == "40/10 random") & (t.network == "CANN")]
-    assert random["collapsed inertia"].tolist() == [1, 1]
-    noise = t[t.split == "noise"]
+    assert rob.fits.tolist() == [8, 8]
+    random = t[(t.trials == "40/10 random, paper") & (t.network == "CANN")]
+    assert random["collapsed mass / inertia"].tolist() == ["0 / 1"]
+    noise = t[t.trials == "noise, standardised"]
     assert noise["noise [mm]"].tolist() == [0.0, 0.0, 1.0, 1.0]
+    # A gradient-descent fit that ended before its last epoch ran short;
+    # L-BFGS stops when it has converged.
+    table3 = t[t.trials == "40/10 random, Table 3 rates, paper"]
+    assert table3["ran short"].tolist() == [0, 1]
+    assert set(t[t.trials.str.endswith("standardised")]["ran short"]) == {"-"}
+    assert health_table(study_trials, 20)["ran short"].tolist()[0] == 4
     failed = study_trials.copy()
     failed.loc[0, "error"] = "lbfgs failed"
     # A failed fit has no status: a gap, not a divergence.
     failed.loc[0, ["diverged", "collapsed_mass"]] = math.nan
-    first = health_table(failed).iloc[0]
-    assert (first.failed, first.diverged, first["collapsed mass"]) == (1, 0, 0)
+    first = health_table(failed, 10).iloc[0]
+    assert (first.failed, first.diverged, first["collapsed mass / inertia"]) == (
+        1,
+        0,
+        "0 / 0",
+    )
+    diverged = study_trials.copy()
+    diverged.loc[0, ["diverged", "n_iter"]] = [True, 3]
+    first = health_table(diverged, 10).iloc[0]
+    assert (first.diverged, first["ran short"]) == (1, 0)
 
 
 def test_convergence_table_counts_the_fits_that_reached_r2_99(study_trials):
@@ -142,7 +224,16 @@ def test_robustness_table_per_feature_set_condition_and_network(study_trials):
     )
     assert t["mass RMSE [kg]"][2] == "5 ± 0.7071"
     assert t["inertia bias [kg m^2]"][2] == pytest.approx(-0.01)
-    assert t.trials.tolist() == [2] * 12
+    assert list(t.columns) == [
+        "features",
+        "trained on",
+        "tested on",
+        "network",
+        "mass RMSE [kg]",
+        "mass bias [kg]",
+        "inertia RMSE [kg m^2]",
+        "inertia bias [kg m^2]",
+    ]
 
 
 def test_no_robustness_rows_no_robustness_table(study_trials):
