@@ -49,12 +49,14 @@ with warnings.catch_warnings():
         n_iterations=2,
         noise_mm=[0.0, 1.0],
         noise_trials=2,
+        swarm_seeds=1,
         progress=False,
     )
 
 # %%
 # The verdicts: QANN against CANN over the paired trials, per protocol,
-# split and target, with the 95 % interval of the paired difference.
+# split and target: how often each network learned the target, and where
+# both did, the paired difference with its 95 % interval.
 for line in result.verdicts:
     print(line)
 

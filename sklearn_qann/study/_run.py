@@ -238,7 +238,8 @@ def run_study(
         search's record by its ``SearchKey``: protocol, network and the
         fitness's splits), ``comparisons`` (one dict per split, protocol and
         target), ``verdicts`` (their sentences), ``learning`` (the learning
-        curve's sentences), ``robustness`` (the robustness section's
+        curve's sentences), ``learning_comparisons`` (its comparisons, one
+        per protocol, size and target), ``robustness`` (the robustness section's
         sentences), ``settings`` (a ``StudySettings``), ``report`` (the path
         of report.md), ``figures`` (paths) and ``seconds``.
 
@@ -287,6 +288,7 @@ def run_study(
         verdicts=results.verdicts,
         robustness=results.robustness,
         learning=results.learning,
+        learning_comparisons=results.learning_comparisons,
         settings=settings,
         report=os.path.join(out, "report.md"),
         figures=results.figures,

@@ -179,6 +179,12 @@ def fragility_section(results):
     return [
         heading(2, "What the verdict depends on: the tuned value"),
         paragraph(
+            "The randomised splits' verdicts at each swarm seed's value (a "
+            "rerun on another CPU rounds differently, which can move a "
+            "swarm's pick on a flat fitness as a new seed does):"
+        ),
+        table(_tables.replication_table(results.comparisons, s)),
+        paragraph(
             "The paper's fitness scores each value on one hold-out split with "
             "one network seed, so a swarm can pick a value that only that "
             "seed's initial weights handle. Each row trains the trials at one "
@@ -518,8 +524,8 @@ def _reproducibility(invocations):
         "reproduces every number (every seed derives from the study's seed, "
         "and the fits' floating-point order is fixed); on another CPU the "
         "fits' rounding differs, which can move a swarm's pick on a flat "
-        "fitness and with it the trials' numbers: the swarm seeds above show "
-        "how far a verdict moves with its tuned value."
+        "fitness and with it the trials' numbers: the verdicts per swarm "
+        "seed ('What the verdict depends on') show what moves with the pick."
     )
     if dirty:
         words += (

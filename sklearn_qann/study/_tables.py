@@ -157,6 +157,34 @@ def verdict_table(comps):
     return pd.DataFrame(rows)
 
 
+def replication_table(comps, settings):
+    """The randomised splits' verdict at every swarm seed, per protocol and
+    target: what moves when the tuned value moves (as another CPU's
+    rounding can move it)."""
+    out = []
+    for protocol in settings.protocols:
+        for t in TARGETS:
+            row = {"protocol": protocol, "target": t}
+            verdicts = []
+            for k in range(settings.swarm_seeds):
+                split = settings.random_split(swarm_seed=k)
+                c = next(
+                    (
+                        c
+                        for c in comps
+                        if (c["split"], c["protocol"], c["target"])
+                        == (split, protocol, t)
+                    ),
+                    None,
+                )
+                verdict = "-" if c is None else c.get("outcome") or better(c)
+                row[f"swarm seed {k}"] = verdict
+                verdicts.append(verdict)
+            row["the same at every seed"] = "yes" if len(set(verdicts)) == 1 else "no"
+            out.append(row)
+    return pd.DataFrame(out)
+
+
 def comparison_table(comps):
     """Where both learned, in full: means, the design's test and its power."""
     out = []

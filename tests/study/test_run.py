@@ -199,7 +199,7 @@ def test_the_report_opens_with_one_compact_verdict_table(tiny):
         "| QANN - CANN where both learned [95 % CI] | p (Holm) "
         "| mean over every trial, QANN / CANN |"
     )
-    rows = lines[2:][: len(result.comparisons)]
+    rows = lines[1:][: len(result.comparisons)]  # the separator is "|---|"
     assert len(rows) == len(result.comparisons) == 14
     for row, c in zip(rows, result.comparisons):
         cells = row.strip("| ").split(" | ")
@@ -319,7 +319,8 @@ def test_a_multi_split_fitness_adds_its_section_to_a_finished_folder(tiny, tmp_p
     md = (copy / "report.md").read_text()
     section = md.split("## What the verdict depends on", 1)[1].split("\n## ")[0]
     assert section.count("| swarm over 2 splits |") == 2
-    assert section.count("| swarm seed 0 |") == 4  # 2 protocols x 2 networks
+    # 2 protocols x 2 networks, and the header of the verdicts per seed.
+    assert section.count("| swarm seed 0 |") == 4 + 1
     assert section.count("| the paper's Table 3 |") == 2
     log = json.loads((copy / "compute.json").read_text())
     assert [i["search_splits"] for i in log["invocations"]] == [0, 2]
@@ -524,7 +525,11 @@ def test_diverging_fits_under_the_paper_protocol_are_recorded():
         SearchKey("paper", "QANN"): {"learning_rate_init": 5.0},
         SearchKey("paper", "CANN"): {"learning_rate_init": 5.0},
     }
-    tasks = [t for t in plan_trials(settings, data, tuned) if t.kind == "random"]
+    tasks = [
+        t
+        for t in plan_trials(settings, data, tuned)
+        if t.split == settings.random_split()  # the tuned values' trials
+    ]
     rows = [run_task(t)["rows"][0] for t in tasks]
     assert len(rows) == 2
     for row in rows:

@@ -12,7 +12,7 @@ from sklearn_qann.study._config import make_settings
 from sklearn_qann.study._findings import fragility_table, noise_findings, size_penalties
 from sklearn_qann.study._render import to_markdown
 from sklearn_qann.study._summary import summary_points
-from sklearn_qann.study._tables import health_table
+from sklearn_qann.study._tables import health_table, replication_table
 from sklearn_qann.study._tasks import SearchKey
 
 
@@ -195,12 +195,13 @@ def test_table3_section_names_the_precision_and_shows_the_swarm(study_results):
 def test_fragility_section_with_and_without_the_tuned_sizes(study_results):
     r = study_results
     blocks = _sections.fragility_section(r)
-    assert _kinds(blocks) == ["h", "p", "table", "p", "table"]
-    assert blocks[2][1].equals(fragility_table(r.trials, r.searches, r.settings))
-    assert blocks[4][1].equals(size_penalties(r.searches))
+    assert _kinds(blocks) == ["h", "p", "table", "p", "table", "p", "table"]
+    assert blocks[2][1].equals(replication_table(r.comparisons, r.settings))
+    assert blocks[4][1].equals(fragility_table(r.trials, r.searches, r.settings))
+    assert blocks[6][1].equals(size_penalties(r.searches))
     main = {k: v for k, v in r.searches.items() if not k.size}
     blocks = _sections.fragility_section(_replace(r, searches=main))
-    assert _kinds(blocks) == ["h", "p", "table"]
+    assert _kinds(blocks) == ["h", "p", "table", "p", "table"]
     key = SearchKey("paper", "QANN", 3)
     searches = {**main, key: {**r.searches[SearchKey("paper", "QANN")], "splits": 3}}
     s = make_settings("quick", {"n_train": 40, "n_val": 10, "search_splits": 3})
@@ -211,7 +212,7 @@ def test_fragility_section_with_and_without_the_tuned_sizes(study_results):
     blocks = _sections.fragility_section(
         _replace(r, searches=searches, settings=s, trials=trials)
     )
-    assert "swarm over 3 splits" in set(blocks[2][1]["value from"])
+    assert "swarm over 3 splits" in set(blocks[4][1]["value from"])
     no_random = r.trials[~r.trials.split.str.contains("random")]
     assert _sections.fragility_section(_replace(r, trials=no_random)) == []
 

@@ -241,3 +241,32 @@ def test_no_robustness_rows_no_robustness_table(study_trials):
     assert robustness_rows(others).empty
     assert robustness_table(others).empty
     assert isinstance(robustness_table(others), pd.DataFrame)
+
+
+def test_replication_table_gives_each_seeds_verdict(study_results):
+    from sklearn_qann.study._tables import replication_table
+
+    s = study_results.settings
+    table = replication_table(study_results.comparisons, s)
+    assert list(table.columns) == [
+        "protocol",
+        "target",
+        *(f"swarm seed {k}" for k in range(s.swarm_seeds)),
+        "the same at every seed",
+    ]
+    assert len(table) == len(s.protocols) * 2
+    for row in table.itertuples(index=False):
+        verdicts = []
+        for k in range(s.swarm_seeds):
+            (c,) = [
+                c
+                for c in study_results.comparisons
+                if c["split"] == s.random_split(swarm_seed=k)
+                and (c["protocol"], c["target"]) == (row.protocol, row.target)
+            ]
+            verdicts.append(c["outcome"])
+        assert list(row[2 : 2 + s.swarm_seeds]) == verdicts
+        assert row[-1] == ("yes" if len(set(verdicts)) == 1 else "no")
+    # The fixture's paper QANN learns mass in only half the trials at seed 1.
+    paper_mass = table[(table.protocol == "paper") & (table.target == "mass")]
+    assert paper_mass.iloc[0]["the same at every seed"] == "no"
