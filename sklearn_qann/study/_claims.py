@@ -124,7 +124,7 @@ def _consistency_claim(mass, inertia):
     }
 
 
-def _convergence_claim(q, c):
+def _convergence_claim(q, c, protocol="paper"):
     """4. Faster convergence: fewer epochs to a training R^2 of 0.99."""
     eq = [q[f"epochs_to_r2_99_{t}"] for t in TARGETS]
     ec = [c[f"epochs_to_r2_99_{t}"] for t in TARGETS]
@@ -133,7 +133,8 @@ def _convergence_claim(q, c):
     return {
         "claim": "QANN converges faster",
         "paper": "Fig. 7, no number",
-        "this study": "median epochs to a training R^2 of 0.99, QANN / "
+        "this study": f"median {'epochs' if protocol == 'paper' else 'L-BFGS iterations'}"
+        " to a training R^2 of 0.99, QANN / "
         "CANN: "
         + ", ".join(
             f"{t} {fmt(a.median())} / {fmt(b.median())}"
@@ -198,7 +199,7 @@ def paper_claims(trials, comps, settings):
         if mass is not None and inertia is not None:
             claims.append(_consistency_claim(mass, inertia))
         claims += [
-            _convergence_claim(q, c),
+            _convergence_claim(q, c, protocol),
             _stability_claim(q, c),
             _overfitting_claim(q, c),
         ]

@@ -7,8 +7,9 @@ and trials); nothing here is a number of its own.
 from __future__ import annotations
 
 from ._claims import paper_claims
+from ._cusp import cusp_verdict
 from ._render import fmt
-from ._settings import TARGETS
+from ._settings import ROBOT_RANGES, TARGETS, UNITS
 
 
 def _comparison(comps, split, protocol, target):
@@ -92,6 +93,31 @@ def _noise_sentence(trials):
     )
 
 
+def _cusp_sentence(results):
+    """What the test of QANN's residual spike found, per target."""
+    if results.cusp is None:
+        return None
+    rows = results.cusp["rows"]
+    words = []
+    for t in TARGETS:
+        r = [row for row in rows if row["target"] == t]
+        if len(r) < 3:
+            continue
+        words.append(
+            f"{t} {fmt(r[0]['rmse'])} {UNITS[t]} with its Q-Linear output "
+            f"against {fmt(r[2]['rmse'])} {UNITS[t]} with a linear one"
+        )
+    verdicts = cusp_verdict(rows, ROBOT_RANGES)
+    if not words:
+        return None
+    return (
+        "QANN's training error under the standardised protocol (trial 0): "
+        + "; ".join(words)
+        + ". "
+        + " ".join(v.split(" (", 1)[0].capitalize() + "." for v in verdicts)
+    )
+
+
 def summary_points(results):
     """The summary's bullets, from the results."""
     s = results.settings
@@ -121,7 +147,7 @@ def summary_points(results):
         sentence = _seeds_sentence(comps, s, protocol)
         if sentence:
             points.append(sentence)
-    sentence = _noise_sentence(results.trials)
-    if sentence:
-        points.append(sentence)
+    for sentence in (_noise_sentence(results.trials), _cusp_sentence(results)):
+        if sentence:
+            points.append(sentence)
     return points

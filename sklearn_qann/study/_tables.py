@@ -254,7 +254,7 @@ def convergence_table(trials):
         for t in TARGETS:
             e = sub[f"epochs_to_r2_99_{t}"]
             row[f"{t}: reached"] = f"{int(e.notna().sum())}/{len(e)}"
-            row[f"{t}: median epochs"] = e.median()
+            row[f"{t}: median epochs (L-BFGS: iterations)"] = e.median()
         out.append(row)
     return pd.DataFrame(out)
 

@@ -89,3 +89,35 @@ def test_summary_leaves_out_what_did_not_run(study_results):
     assert not any("50/21 trials" in p or "Table 3" in p for p in points)
     assert not any(p.startswith("Beyond the paper") for p in points)
     assert any(p.startswith("On the randomised splits under the paper") for p in points)
+
+
+def test_the_summary_says_what_the_kink_test_found(study_results):
+    from dataclasses import replace
+
+    from sklearn_qann.study._cusp import VARIANTS
+    from sklearn_qann.study._summary import summary_points
+
+    rows = []
+    for (label, output, _), rmse, peak in zip(
+        VARIANTS, (0.004, 0.005, 0.0009), (12.6, 8.5, 15.0)
+    ):
+        rows.append(
+            {
+                "variant": label,
+                "target": "mass",
+                "kink": 12.5
+                if output == "qlinear" and rmse == 0.004
+                else (8.4 if output == "qlinear" else float("nan")),
+                "peak": peak,
+                "height": 3.0 if output == "qlinear" else 1.2,
+                "rmse": rmse,
+                "at_kink": 0.008 if output == "qlinear" else 0.0009,
+            }
+        )
+    points = summary_points(replace(study_results, cusp={"rows": rows}))
+    (sentence,) = [p for p in points if p.startswith("QANN's training error")]
+    assert "mass 0.004 kg with its Q-Linear output against 0.0009 kg" in sentence
+    assert "Mass: the spike is the output activation's kink" in sentence
+    assert not any(
+        p.startswith("QANN's training error") for p in summary_points(study_results)
+    )

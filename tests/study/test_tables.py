@@ -190,7 +190,7 @@ def test_convergence_table_counts_the_fits_that_reached_r2_99(study_trials):
         ("standardised", "CANN"),
     ]
     assert t["mass: reached"].tolist() == ["4/4"] * 4
-    assert t["mass: median epochs"].tolist() == [3, 6, 3, 6]
+    assert t["mass: median epochs (L-BFGS: iterations)"].tolist() == [3, 6, 3, 6]
     assert t["inertia: reached"].tolist() == ["0/4"] * 4
 
 
