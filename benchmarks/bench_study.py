@@ -52,12 +52,15 @@ def main():
     trials = defaultdict(list)
     per_epoch = defaultdict(list)  # seconds per epoch of the random trials' fits
     for r in records:
-        if not r["key"].startswith("search_"):
-            kind, protocol, network = r["key"].split("_")[:3]
-            trials[(kind, protocol, network)].append(r["seconds"])
-            n_iter = r["rows"][0].get("n_iter")
-            if kind == "random" and n_iter:
-                per_epoch[(protocol, network)].append(r["seconds"] / n_iter)
+        if r["key"].startswith("search_"):
+            continue
+        head, protocol, network = r["key"].split("_")[:3]
+        kind = head.split("-")[0].rstrip("0123456789")  # random-seed1 -> random
+        trials[(kind, protocol, network)].append(r["seconds"])
+        rows = r.get("rows") or [{}]
+        n_iter = rows[0].get("n_iter")
+        if kind == "random" and n_iter:
+            per_epoch[(protocol, network)].append(r["seconds"] / n_iter)
 
     n_cand = args.particles * args.iterations + 1  # + the refit
     full_cand = paper["n_particles"] * paper["n_iterations"] + 1
@@ -70,31 +73,34 @@ def main():
     )
     total_mean = total_worst = 0.0
     for key, s in sorted(searches.items()):
-        _, protocol, network = key.split("_")
+        _, protocol, network = key.split("_")[:3]
         per = s["seconds"] / n_cand
+        # Every swarm may run all its steps: the upper end of its cost.
         full = per * full_cand
-        # Every candidate running all epochs on 80 % of the data.
-        epoch = max(per_epoch[(protocol, network)])
+        epoch = max(per_epoch.get((protocol, network), [0.0]))
         worst = 0.8 * epoch * paper["epochs"] * full_cand
         total_mean += full
         total_worst += max(full, worst)
         print(
-            f"{'search ' + protocol + ' ' + network:<38} {s['seconds']:>10.1f} "
+            f"{key.removeprefix('search_'):<38} {s['seconds']:>10.1f} "
             f"{per:>10.2f} {full_cand:>8} {full:>9.0f}  (worst case {worst:.0f})"
         )
-    counts = {
-        "random": paper["n_trials"],
-        "50-21": paper["n_trials"],
-        "noise": len(paper["noise_mm"]) * paper["noise_trials"],
+    # Each kind's tasks at the paper's scale, per task of the scaled run.
+    scale = {
+        "random": paper["n_trials"] / args.trials,
+        "50-21": paper["n_trials"] / args.trials,
+        "learning": paper["learning_trials"]
+        / min(paper["learning_trials"], args.trials),
+        "noise": len(paper["noise_mm"]) * paper["noise_trials"] / 2,
     }
     for (kind, protocol, network), secs in sorted(trials.items()):
-        per = sum(secs) / len(secs)
-        full = per * counts[kind]
+        factor = scale.get(kind, 1.0)
+        full = sum(secs) * factor
         total_mean += full
         total_worst += full
         print(
             f"{kind + ' ' + protocol + ' ' + network:<38} {sum(secs):>10.1f} "
-            f"{per:>10.2f} {counts[kind]:>8} {full:>9.0f}"
+            f"{sum(secs) / len(secs):>10.2f} {factor:>8.0f} {full:>9.0f}"
         )
     print(
         f"\npaper preset, {args.cores} cores: about {total_mean / args.cores / 3600:.1f} h "
