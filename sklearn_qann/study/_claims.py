@@ -45,14 +45,9 @@ def _training_claim(q, c):
     }
 
 
-def _outcome(c):
-    """The comparison's verdict, read before :func:`with_verdicts` too."""
-    return c.get("outcome") or outcome(c)
-
-
 def _qann_ahead(c):
     """Whether a comparison's verdict favours QANN and QANN mostly learned."""
-    words = _outcome(c)
+    words = outcome(c)
     ahead = "QANN learns more often" in words or words.startswith("QANN better")
     return ahead and c["success"]["rate_a"] >= 0.5 and "CANN" not in words
 
@@ -67,7 +62,7 @@ def _inertia_claim(inertia):
     return {
         "claim": "QANN validates inertia far better than CANN",
         "paper": "0.0195 against 0.125 kg m^2 (-84.4 %)",
-        "this study": f"{_outcome(inertia)}: {_learned_words(inertia)}; mean "
+        "this study": f"{outcome(inertia)}: {_learned_words(inertia)}; mean "
         f"{fmt(inertia['mean_a'])} against {fmt(inertia['mean_b'])} kg m^2",
         "status": _status(_qann_ahead(inertia)),
         "test": "QANN learns inertia in most trials, and more often than CANN "
@@ -80,7 +75,7 @@ def _grid_claim(mass, inertia):
     return {
         "claim": "QANN validates better on the 50/21 configuration",
         "paper": "stated for 50 training and 21 validation robots, no number",
-        "this study": f"mass: {_outcome(mass)}; inertia: {_outcome(inertia)}",
+        "this study": f"mass: {outcome(mass)}; inertia: {outcome(inertia)}",
         "status": _status(_qann_ahead(mass) and _qann_ahead(inertia)),
         "test": "the verdict favours QANN on both targets",
     }

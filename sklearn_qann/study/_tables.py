@@ -13,7 +13,7 @@ import pandas as pd
 
 from ..networks import PAPER_LEARNING_RATES
 from ..robot import FEATURE_KINDS
-from ._comparisons import better
+from ._comparisons import outcome
 from ._render import fmt, pm
 from ._robustness import CONDITIONS
 from ._robustness import SPLIT as ROBUSTNESS
@@ -99,8 +99,8 @@ def table4(trials, protocol, epochs):
                 groups = [g for g in groups if not g[1].empty]
             else:
                 groups = [("learned" if flags.all() else "failed", sub_all)]
-            for outcome, sub in groups:
-                out.append(_table4_row(network, t, outcome, sub, epochs, protocol))
+            for fate, sub in groups:
+                out.append(_table4_row(network, t, fate, sub, epochs, protocol))
     return pd.DataFrame(out)
 
 
@@ -139,7 +139,7 @@ def verdict_table(comps):
             {
                 "trials": _arm(c),
                 "target": c["target"],
-                "verdict": c.get("outcome") or better(c),
+                "verdict": outcome(c),
                 "learned QANN / CANN": f"{s['k_a']} / {s['k_b']} of {s['n']}",
                 "McNemar p (Holm)": _p(s),
                 "QANN - CANN where both learned [95 % CI]": (
@@ -177,7 +177,7 @@ def replication_table(comps, settings):
                     ),
                     None,
                 )
-                verdict = "-" if c is None else c.get("outcome") or better(c)
+                verdict = "-" if c is None else outcome(c)
                 row[f"swarm seed {k}"] = verdict
                 verdicts.append(verdict)
             row["the same at every seed"] = "yes" if len(set(verdicts)) == 1 else "no"
